@@ -1,0 +1,134 @@
+// The calibration entry point: views of a planar target in, a calibrated camera out.
+//
+//   std::vector<camcalib::View> views = ...;     // board points + detected pixels
+//   camcalib::CalibrationOptions options;         // defaults: zero skew, k1 k2 k3 p1 p2
+//   camcalib::CalibrationResult result = camcalib::calibrate(views, options);
+//   if (!result.ok()) { std::cerr << result.message << "\n"; }
+//
+// The pipeline is Zhang's (TPAMI 2000): a homography per view, the intrinsics in closed
+// form, a pose per view, the distortion by linear least squares, then a joint
+// maximum-likelihood refinement with Ceres (docs/method.md). Nothing here prints, reads
+// files or throws on bad input: every failure comes back as a Status and a message.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "camcalib/camera.h"
+#include "camcalib/se3.h"
+
+namespace camcalib {
+
+/// One image of the planar target. The board is the plane Z = 0 of the board frame.
+struct View {
+  std::string name;                          ///< For messages, e.g. the file name.
+  std::vector<Eigen::Vector2d> board_points;  ///< (X, Y) on the board, any unit.
+  std::vector<Eigen::Vector2d> image_points;  ///< (u, v) pixels, same order and size.
+};
+
+/// Which parameters are estimated; the flags mirror cv::calibrateCamera's.
+struct CalibrationOptions {
+  bool estimate_skew = false;  ///< Free skew needs 3 views (zero skew: 2).
+  // Distortion coefficients to estimate; the others stay 0 (or at the guess's value).
+  bool estimate_k1 = true;
+  bool estimate_k2 = true;
+  bool estimate_k3 = true;
+  bool estimate_p1 = true;
+  bool estimate_p2 = true;
+  /// Hold (cx, cy): at the guess if given, else at the image centre
+  /// ((width - 1) / 2, (height - 1) / 2), which needs the image size.
+  bool fix_principal_point = false;
+  /// Hold fx / fy: at the guess's ratio if given, else at `aspect_ratio`.
+  bool fix_aspect_ratio = false;
+  double aspect_ratio = 1.0;
+  /// Hold fx and fy at the guess's values (needs `initial_guess`).
+  bool fix_focal_length = false;
+  /// Start the refinement from this camera instead of the closed form (like
+  /// CALIB_USE_INTRINSIC_GUESS); poses still come from the closed form given it.
+  std::optional<Camera> initial_guess;
+  /// Image size in pixels, 0 when unknown; copied into the result's camera.
+  int image_width = 0;
+  int image_height = 0;
+
+  // Solver.
+  int max_iterations = 100;
+  int num_threads = 0;  ///< 0: all hardware threads.
+  /// Ceres' relative tolerances; tight enough that two correct solvers agree to 1e-6.
+  double function_tolerance = 1e-15;
+  double gradient_tolerance = 1e-14;
+  double parameter_tolerance = 1e-12;
+};
+
+enum class Status {
+  kSuccess = 0,
+  kInvalidInput,       ///< Non-finite or mismatched points, bad options.
+  kTooFewViews,        ///< Fewer usable views than the model needs.
+  kTooFewPoints,       ///< Views with fewer than 4 points (too few usable views remain).
+  kCollinearPoints,    ///< Views whose points lie on a line (too few usable views remain).
+  kDegenerateViews,    ///< Views all parallel, or intrinsics not determined by the data.
+  kNoConvergence,      ///< The refinement did not converge.
+};
+
+/// "success", "invalid input", "too few views", ...
+const char* status_name(Status status);
+
+/// An intermediate stage of the pipeline and the RMS it reaches, for verbose output.
+struct StageReport {
+  std::string name;  ///< "homographies", "closed form", "distortion", "refinement".
+  double rms_px = 0.0;
+};
+
+struct ViewResult {
+  std::string name;
+  bool used = false;        ///< False when the view was rejected (see `problem`).
+  std::string problem;      ///< Why the view was rejected, empty when used.
+  SE3 T_cam_board;          ///< Board to camera; valid when used.
+  int num_points = 0;
+  double rms_px = 0.0;      ///< Per point, this view.
+  /// Observed minus projected pixel, one per point of the view (empty when unused).
+  std::vector<Eigen::Vector2d> residuals;
+};
+
+struct CalibrationResult {
+  Status status = Status::kInvalidInput;
+  /// What went wrong and what to change; a summary on success.
+  std::string message;
+  /// Non-fatal problems, e.g. views that were skipped.
+  std::vector<std::string> warnings;
+
+  Camera camera;
+  std::vector<ViewResult> views;  ///< One per input view, in input order.
+
+  double rms_px = 0.0;       ///< sqrt(sum |r|^2 / points), the value cv::calibrateCamera returns.
+  int num_points = 0;        ///< Points in the used views.
+  int num_used_views = 0;
+
+  /// Which of the ten camera parameters were estimated (the rest were held).
+  std::array<bool, kNumCameraParams> estimated{};
+  /// Standard deviation of each parameter from the covariance
+  /// sigma^2 (J^T J)^-1 with sigma^2 = SSR / (2 N - p); 0 for held parameters.
+  CameraParams std_dev = CameraParams::Zero();
+  /// Covariance of the ten camera parameters (poses eliminated), zero rows for held ones.
+  Eigen::Matrix<double, kNumCameraParams, kNumCameraParams> covariance =
+      Eigen::Matrix<double, kNumCameraParams, kNumCameraParams>::Zero();
+  int num_free_parameters = 0;  ///< p: estimated camera parameters + 6 per used view.
+
+  std::vector<StageReport> stages;
+  int iterations = 0;
+  bool converged = false;
+  double initial_rms_px = 0.0;  ///< Before the refinement.
+  double seconds = 0.0;         ///< Wall time of calibrate().
+
+  bool ok() const { return status == Status::kSuccess; }
+  /// Names of the estimated parameters, in CameraParam order.
+  std::vector<std::string> estimated_names() const;
+};
+
+/// Calibrates one camera from views of a planar target. Never throws on bad data.
+CalibrationResult calibrate(const std::vector<View>& views,
+                            const CalibrationOptions& options = {});
+
+}  // namespace camcalib

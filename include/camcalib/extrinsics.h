@@ -1,0 +1,15 @@
+// Step 3 of Zhang's method: the pose of the board in each view from its homography.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "camcalib/se3.h"
+
+namespace camcalib {
+
+/// T_cam_board from H = lambda K [r1 r2 t]: lambda is the mean of 1/|K^-1 h1| and
+/// 1/|K^-1 h2|, its sign puts the board in front of the camera (t_z > 0), and R is the
+/// rotation nearest [r1 r2 r1 x r2] in the Frobenius norm (SVD, det = +1).
+SE3 pose_from_homography(const Eigen::Matrix3d& K, const Eigen::Matrix3d& H);
+
+}  // namespace camcalib

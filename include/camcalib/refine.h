@@ -1,0 +1,61 @@
+// Step 5: the joint maximum-likelihood refinement, its Ceres pieces and the covariance.
+#pragma once
+
+#include <vector>
+
+#include <ceres/ceres.h>
+#include <Eigen/Core>
+
+#include "camcalib/camera.h"
+#include "camcalib/se3.h"
+
+namespace camcalib {
+
+/// Reprojection residual r = project(params, T_cam_board * (X, Y, 0)) - (u, v), with
+/// analytic Jacobians w.r.t. the 10 camera parameters and the 7-vector pose
+/// [qx qy qz qw tx ty tz]. The pose Jacobian, multiplied by SE3Manifold::PlusJacobian,
+/// is d r / d delta for the left perturbation T <- exp(delta) T, delta = [rho; phi]:
+/// d P_cam / d delta = [ I_3, -[P_cam]_x ] (docs/method.md).
+class ReprojectionCost final : public ceres::SizedCostFunction<2, kNumCameraParams, 7> {
+ public:
+  ReprojectionCost(const Eigen::Vector2d& board_point, const Eigen::Vector2d& image_point)
+      : board_x_(board_point.x()), board_y_(board_point.y()),
+        u_(image_point.x()), v_(image_point.y()) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  double board_x_, board_y_, u_, v_;
+};
+
+/// SE(3) on the 7-vector [qx qy qz qw tx ty tz], with the left perturbation
+/// Plus(T, delta) = exp(delta) * T, delta = [rho; phi], and Minus(T2, T1) = log(T2 T1^-1).
+class SE3Manifold final : public ceres::Manifold {
+ public:
+  int AmbientSize() const override { return 7; }
+  int TangentSize() const override { return 6; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
+  bool PlusJacobian(const double* x, double* jacobian) const override;
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
+  bool MinusJacobian(const double* x, double* jacobian) const override;
+};
+
+/// The ten camera parameters moving in a linear subspace: x + B delta. Holds any subset
+/// fixed (B has unit columns), and the aspect ratio (one column moves fx and fy together).
+class LinearSubspaceManifold final : public ceres::Manifold {
+ public:
+  /// `basis` is 10 x k with orthonormal columns, 1 <= k <= 10.
+  explicit LinearSubspaceManifold(const Eigen::MatrixXd& basis) : basis_(basis) {}
+  int AmbientSize() const override { return static_cast<int>(basis_.rows()); }
+  int TangentSize() const override { return static_cast<int>(basis_.cols()); }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
+  bool PlusJacobian(const double* x, double* jacobian) const override;
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
+  bool MinusJacobian(const double* x, double* jacobian) const override;
+  const Eigen::MatrixXd& basis() const { return basis_; }
+
+ private:
+  Eigen::MatrixXd basis_;
+};
+
+}  // namespace camcalib

@@ -1,0 +1,119 @@
+// Synthetic views of a planar chessboard for tests and benchmarks: a known camera, poses
+// that tilt the board in varied directions, optional Gaussian pixel noise, fixed seeds.
+#pragma once
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "camcalib/calibrate.h"
+#include "camcalib/camera.h"
+#include "camcalib/se3.h"
+
+namespace camcalib::testing {
+
+struct SyntheticScene {
+  Camera camera;
+  std::vector<SE3> T_cam_board;
+  std::vector<View> views;          ///< Noisy observations.
+  std::vector<View> views_clean;    ///< The same without noise.
+};
+
+struct SyntheticOptions {
+  int num_views = 20;
+  int rows = 8;          ///< Inner-corner rows.
+  int cols = 11;         ///< Inner-corner columns.
+  double square = 1.0;   ///< Board units per square.
+  double noise_px = 0.0;
+  unsigned seed = 1;
+  /// Largest tilt of the board away from fronto-parallel, radians.
+  double max_tilt = 0.6;
+  /// Distance of the board from the camera, in board widths.
+  double distance = 2.2;
+  /// When true every view has the same tilt (all board planes parallel).
+  bool parallel = false;
+};
+
+/// A 1280x960 camera with realistic distortion (barrel, small tangential).
+inline Camera default_synthetic_camera(bool with_skew = false) {
+  Intrinsics K;
+  K.fx = 1000.0;
+  K.fy = 995.0;
+  K.cx = 640.5;
+  K.cy = 478.2;
+  K.skew = with_skew ? 1.5 : 0.0;
+  Distortion d;
+  d.k1 = -0.21;
+  d.k2 = 0.09;
+  d.k3 = -0.012;
+  d.p1 = 0.0012;
+  d.p2 = -0.0008;
+  return Camera(K, d, 1280, 960);
+}
+
+/// Makes `options.num_views` views of a rows x cols board seen by `camera`. Every
+/// corner projects inside the image; views are spread over the image.
+inline SyntheticScene make_scene(const Camera& camera, const SyntheticOptions& options) {
+  SyntheticScene scene;
+  scene.camera = camera;
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+
+  const double board_w = (options.cols - 1) * options.square;
+  const double board_h = (options.rows - 1) * options.square;
+  const Eigen::Vector3d centre(board_w / 2, board_h / 2, 0.0);
+  const double width = camera.image_width() > 0 ? camera.image_width() : 1280;
+  const double height = camera.image_height() > 0 ? camera.image_height() : 960;
+
+  const double fixed_tilt_x = 0.35, fixed_tilt_y = -0.25;
+  int attempts = 0;
+  while (static_cast<int>(scene.views.size()) < options.num_views && attempts < 100000) {
+    ++attempts;
+    Eigen::Vector3d tilt;
+    if (options.parallel) {
+      tilt = Eigen::Vector3d(fixed_tilt_x, fixed_tilt_y, 0.0);
+    } else {
+      tilt = Eigen::Vector3d(uniform(rng) * options.max_tilt, uniform(rng) * options.max_tilt,
+                             0.0);
+    }
+    const double roll = uniform(rng) * 0.4;
+    // Board rotation: tilt about x/y, then a small roll about the optical axis.
+    const Eigen::Quaterniond q = so3_exp(Eigen::Vector3d(0, 0, roll)) * so3_exp(tilt);
+    const double depth = options.distance * board_w * (1.0 + 0.25 * uniform(rng));
+    const Eigen::Vector3d offset(uniform(rng) * 0.45 * board_w, uniform(rng) * 0.35 * board_h,
+                                 depth);
+    // t places the board centre at `offset`.
+    const Eigen::Vector3d t = offset - (q * centre);
+    const SE3 T(q, t);
+
+    View clean, noisy;
+    clean.name = noisy.name = "view" + std::to_string(scene.views.size());
+    bool inside = true;
+    for (int r = 0; r < options.rows && inside; ++r) {
+      for (int c = 0; c < options.cols; ++c) {
+        const Eigen::Vector2d board(c * options.square, r * options.square);
+        Eigen::Vector2d pixel;
+        if (!camera.project(T * Eigen::Vector3d(board.x(), board.y(), 0.0), &pixel) ||
+            pixel.x() < 0 || pixel.y() < 0 || pixel.x() > width - 1 || pixel.y() > height - 1) {
+          inside = false;
+          break;
+        }
+        clean.board_points.push_back(board);
+        clean.image_points.push_back(pixel);
+      }
+    }
+    if (!inside) continue;
+    noisy = clean;
+    for (auto& p : noisy.image_points) {
+      p += options.noise_px * Eigen::Vector2d(gauss(rng), gauss(rng));
+    }
+    scene.T_cam_board.push_back(T);
+    scene.views.push_back(std::move(noisy));
+    scene.views_clean.push_back(std::move(clean));
+  }
+  return scene;
+}
+
+}  // namespace camcalib::testing
