@@ -27,3 +27,52 @@ if [ "${#missing[@]}" -gt 0 ]; then
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+
+# --- OpenCV's sample images (left01.jpg .. left14.jpg; upstream has no left10.jpg) ---
+# Taken from Debian's opencv-doc package, which is downloaded and unpacked in a temporary
+# directory rather than installed: it is ~100 MB of HTML, and Docker-style images often
+# exclude /usr/share/doc from dpkg, so an installed copy might not even hold the files.
+repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+samples_dir="$repo_root/third_party/opencv-samples"
+sample_names=(left01 left02 left03 left04 left05 left06 left07 left08 left09
+              left11 left12 left13 left14)
+
+samples_present() {
+  local n
+  for n in "${sample_names[@]}"; do
+    [ -s "$samples_dir/$n.jpg" ] || return 1
+  done
+}
+
+if ! samples_present; then
+  tmp="$(mktemp -d)"
+  trap 'rm -rf "$tmp"' EXIT
+  # apt drops privileges to _apt for downloads; let it write into the temp directory.
+  chmod 0777 "$tmp"
+  if ! (cd "$tmp" && apt-get download -qq opencv-doc >/dev/null 2>&1); then
+    # Fresh containers ship without package lists.
+    if [ "$(id -u)" -eq 0 ]; then apt-get update -qq; fi
+    (cd "$tmp" && apt-get download -qq opencv-doc)
+  fi
+  deb="$(ls "$tmp"/opencv-doc_*.deb)"
+  # Unpack only the sample data (a few seconds instead of the whole package); the images
+  # may be shipped gzip'd depending on the package version, hence the trailing '*'.
+  mkdir -p "$tmp/root"
+  dpkg-deb --fsys-tarfile "$deb" |
+    tar -x -C "$tmp/root" --wildcards \
+      './usr/share/doc/opencv-doc/examples/data/left[0-9][0-9].jpg*' \
+      './usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml*'
+  data="$tmp/root/usr/share/doc/opencv-doc/examples/data"
+  mkdir -p "$samples_dir"
+  for f in "$data"/*; do
+    case "$f" in
+      *.gz) gzip -dc "$f" > "$samples_dir/$(basename "${f%.gz}")" ;;
+      *) cp "$f" "$samples_dir/" ;;
+    esac
+  done
+  if ! samples_present; then
+    echo "install_deps.sh: opencv-doc did not provide ${sample_names[*]} (.jpg)" >&2
+    exit 1
+  fi
+  echo "install_deps.sh: OpenCV sample images in $samples_dir"
+fi
