@@ -1,0 +1,479 @@
+// calib_app: calibrates one camera from corner files (docs/calib_app.md).
+//
+// This file only maps flags to library calls and results to output: the parsing is
+// camcalib::io's, the calibration camcalib::calibrate()'s. Its shape:
+//
+//   parse_command_line()   flags -> AppOptions               (usage errors: exit 2)
+//   load_views()           AppOptions -> views + image size  (input errors: exit 3)
+//   calibrate()            views -> CalibrationResult        (failure: exit 4)
+//   write_result()         the --output file, atomically     (write errors: exit 3)
+//   print_summary()        the readable report on stdout
+//
+// To add an input source (e.g. --images DIR with chessboard detection): add its flags
+// to the "Input" option group in parse_command_line(), write a loader like
+// load_corner_views() that fills an InputViews, and dispatch to it in load_views().
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "camcalib/calibrate.h"
+#include "camcalib/io/corner_io.h"
+#include "camcalib/io/result_io.h"
+#include "camcalib/version.h"
+
+namespace {
+
+using namespace camcalib;
+
+// Exit codes, documented in --help and docs/calib_app.md.
+enum ExitCode : int {
+  kExitSuccess = 0,
+  kExitUsage = 2,        // Bad or inconsistent flags.
+  kExitInput = 3,        // A file could not be read or written, or is not valid.
+  kExitCalibration = 4,  // The data do not determine the camera (or no convergence).
+};
+
+constexpr const char* kProgram = "calib_app";
+
+const char* kExitCodeHelp =
+    "Exit codes:\n"
+    "  0  success\n"
+    "  2  usage error (unknown or inconsistent flags)\n"
+    "  3  input error (a corner or guess file is unreadable or malformed; reported as\n"
+    "     FILE:LINE: what is wrong), or the output file cannot be written\n"
+    "  4  calibration failed (too few or degenerate views, no convergence)\n";
+
+// Everything the flags say, already checked for consistency.
+struct AppOptions {
+  std::string corners_dir;
+  double square = 1.0;
+  int image_width = 0;  // 0: unknown.
+  int image_height = 0;
+  bool skew = false;
+  std::string distortion = "k1,k2,k3,p1,p2";
+  bool fix_principal_point = false;
+  bool fix_aspect_ratio = false;
+  bool fix_focal = false;
+  std::string initial_guess;
+  std::string output;
+  std::optional<ResultFormat> format;  // Resolved from --format or the extension.
+  std::string camera_name = "camera";
+  bool skip_bad_views = false;
+  int threads = 0;
+  bool verbose = false;
+  bool quiet = false;
+};
+
+void print_error(const std::string& message) {
+  std::cerr << kProgram << ": error: " << message << "\n";
+}
+
+// ---- flags ---------------------------------------------------------------------------
+
+bool parse_int(const std::string& text, int* value) {
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, *value);
+  return ec == std::errc() && ptr == end;
+}
+
+// "640x480" -> (640, 480); false for anything else.
+bool parse_image_size(const std::string& text, int* width, int* height) {
+  const std::size_t x = text.find_first_of("xX");
+  if (x == std::string::npos) return false;
+  return parse_int(text.substr(0, x), width) && parse_int(text.substr(x + 1), height) &&
+         *width > 0 && *height > 0 && *width <= 1000000 && *height <= 1000000;
+}
+
+const std::vector<std::string>& distortion_names() {
+  static const std::vector<std::string> names = {"k1", "k2", "k3", "p1", "p2"};
+  return names;
+}
+
+// Splits "k1,k2" into its names; empty names are kept so that the check can refuse them.
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) items.push_back(item);
+  if (!text.empty() && text.back() == ',') items.emplace_back();
+  return items;
+}
+
+std::string check_distortion_list(const std::string& text) {
+  if (text == "none") return "";
+  const std::vector<std::string> items = split_list(text);
+  if (items.empty()) return "empty list: give k1,k2,k3,p1,p2 names or 'none'";
+  for (const std::string& item : items) {
+    if (std::find(distortion_names().begin(), distortion_names().end(), item) ==
+        distortion_names().end()) {
+      return "'" + item + "' is not one of k1, k2, k3, p1, p2 (or 'none' alone)";
+    }
+  }
+  return "";
+}
+
+// Parses argv into *options. Returns an exit code when the program should stop here
+// (help, version, usage error), nothing when it should go on.
+std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options) {
+  CLI::App app{"Calibrates a camera (pinhole, skew, Brown-Conrady k1 k2 k3 p1 p2) from\n"
+               "views of a planar target, following Zhang (2000) and a Ceres refinement.",
+               kProgram};
+  app.set_version_flag("--version", std::string(kProgram) + " " + kVersion);
+  app.footer(std::string("\n") + kExitCodeHelp +
+             "\nFormats of the corner and result files: docs/formats.md.");
+
+  CLI::Option_group* input = app.add_option_group("Input", "Where the views come from (one of)");
+  input->add_option("--corners", options->corners_dir,
+                    "Directory of corner files, one view per .txt/.csv file, in natural "
+                    "order (grid 'rows,cols' + 'row,col,u,v' lines, or 'X Y u v' lines)")
+      ->type_name("DIR");
+  input->require_option(1);
+
+  app.add_option("--square", options->square,
+                 "Size of a board square, the unit of the board points and of tvec")
+      ->type_name("SIZE")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-12, 1e12));
+  std::string image_size;
+  app.add_option("--image-size", image_size, "Image size in pixels, e.g. 640x480")
+      ->type_name("WxH")
+      ->check([](const std::string& text) {
+        int w = 0, h = 0;
+        return parse_image_size(text, &w, &h)
+                   ? std::string()
+                   : "'" + text + "' is not WIDTHxHEIGHT with positive whole numbers";
+      });
+  app.add_option("--initial-guess", options->initial_guess,
+                 "Start from (and with --fix-* hold) the camera in this JSON or OpenCV/ROS "
+                 "YAML file")
+      ->type_name("FILE");
+  app.add_flag("--skip-bad-views", options->skip_bad_views,
+                 "Skip corner files that are not valid views (with a warning) instead of "
+                 "stopping");
+  app.add_flag("--skew", options->skew, "Estimate the skew (needs 3 views)");
+  app.add_option("--distortion", options->distortion,
+                 "Distortion coefficients to estimate: a comma list of k1,k2,k3,p1,p2, or "
+                 "'none'")
+      ->type_name("LIST")
+      ->capture_default_str()
+      ->check(check_distortion_list);
+  app.add_flag("--fix-principal-point", options->fix_principal_point,
+               "Hold (cx, cy) at the guess, or at the image centre (needs --image-size)");
+  app.add_flag("--fix-aspect-ratio", options->fix_aspect_ratio,
+               "Hold fx/fy at the guess's ratio, or at 1");
+  app.add_flag("--fix-focal", options->fix_focal,
+               "Hold fx and fy at the guess's values (needs --initial-guess)");
+  app.add_option("--threads", options->threads, "Solver threads, 0 for all cores")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+
+  CLI::Option* output = app.add_option("--output", options->output,
+                                       "Write the calibration here; the format follows the "
+                                       "extension: .json, or .yaml/.yml/.xml for OpenCV")
+                            ->type_name("FILE");
+  std::string format_name;
+  app.add_option("--format", format_name, "Output format, overriding the extension")
+      ->type_name("json|opencv|ros")
+      ->check(CLI::IsMember({"json", "opencv", "ros"}))
+      ->needs(output);
+  app.add_option("--camera-name", options->camera_name, "camera_name of the ROS file")
+      ->capture_default_str();
+  CLI::Option* verbose =
+      app.add_flag("--verbose,-v", options->verbose, "Also report each stage and every file");
+  app.add_flag("--quiet,-q", options->quiet, "Print nothing but errors")->excludes(verbose);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version: on stdout.
+    print_error(e.what());
+    std::cerr << "Run '" << kProgram << " --help' for the options.\n";
+    return kExitUsage;
+  }
+
+  // Checks that involve several flags, before any file is read.
+  auto usage_error = [](const std::string& message) {
+    print_error(message);
+    return kExitUsage;
+  };
+  if (!image_size.empty()) {
+    parse_image_size(image_size, &options->image_width, &options->image_height);
+  }
+  if (options->fix_focal && options->initial_guess.empty()) {
+    return usage_error("--fix-focal holds fx and fy at a guess: give --initial-guess FILE");
+  }
+  if (options->fix_principal_point && options->initial_guess.empty() &&
+      options->image_width == 0) {
+    return usage_error(
+        "--fix-principal-point holds (cx, cy) at the image centre: give --image-size WxH "
+        "(or --initial-guess FILE)");
+  }
+  if (!options->output.empty()) {
+    options->format = format_name.empty() ? result_format_from_path(options->output)
+                                          : parse_result_format(format_name);
+    if (!options->format) {
+      return usage_error("--output " + options->output +
+                         ": cannot tell the format from the extension; use .json, "
+                         ".yaml/.yml/.xml, or --format json|opencv|ros");
+    }
+    if (*options->format == ResultFormat::kRos && options->image_width == 0 &&
+        options->initial_guess.empty()) {
+      return usage_error("--format ros: a ROS camera_info file needs the image size; give "
+                         "--image-size WxH");
+    }
+  }
+  return std::nullopt;
+}
+
+// ---- input ---------------------------------------------------------------------------
+
+// What an input source produces: the views, the image size if it knows it, and what to
+// tell the user.
+struct InputViews {
+  std::vector<View> views;
+  int image_width = 0;  // 0 when the source does not know it.
+  int image_height = 0;
+  std::vector<IoError> errors;    // Any error: exit 3, nothing calibrated.
+  std::vector<IoError> warnings;  // Views skipped.
+  std::vector<std::string> notes;  // Files ignored.
+};
+
+InputViews load_corner_views(const AppOptions& options) {
+  CornerDirOptions dir_options;
+  dir_options.skip_bad_views = options.skip_bad_views;
+  CornerDirResult dir = read_corner_dir(options.corners_dir, options.square, dir_options);
+  InputViews input;
+  input.views = std::move(dir.views);
+  input.errors = std::move(dir.errors);
+  input.warnings = std::move(dir.warnings);
+  for (const std::string& note : dir.notes) {
+    input.notes.push_back(options.corners_dir + "/" + note);
+  }
+  return input;
+}
+
+InputViews load_views(const AppOptions& options) {
+  // The "Input" option group requires exactly one source.
+  return load_corner_views(options);
+}
+
+// ---- output --------------------------------------------------------------------------
+
+std::string format(const char* fmt, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, fmt, value);
+  return buffer;
+}
+
+// What to change, per failure; the core's message says what it found.
+const char* hint_for(Status status) {
+  switch (status) {
+    case Status::kTooFewViews:
+      return "add more views of the board, each from a different angle";
+    case Status::kTooFewPoints:
+      return "each view needs at least 4 corners: check the corner files";
+    case Status::kCollinearPoints:
+      return "show more of the board in each view (its corners must not lie on a line)";
+    case Status::kDegenerateViews:
+      return "tilt the board in different directions between views (parallel views do not "
+             "determine the focal length), or estimate less (--fix-aspect-ratio, "
+             "--fix-principal-point, --distortion k1,k2)";
+    case Status::kNoConvergence:
+      return "check the corner files for mismatched points, or estimate less "
+             "(--distortion k1,k2)";
+    case Status::kInvalidInput:
+      return "check the corner files and the options";
+    case Status::kSuccess:
+      break;
+  }
+  return "";
+}
+
+void print_summary(const AppOptions& options, const CalibrationResult& result) {
+  std::ostream& out = std::cout;
+  out << kProgram << " " << kVersion << ": " << result.message << "\n";
+  if (options.verbose) {
+    out << "\nStages (RMS reprojection error per point):\n";
+    for (const StageReport& stage : result.stages) {
+      out << "  " << stage.name << std::string(std::max<int>(1, 16 - int(stage.name.size())), ' ')
+          << format("%.6g px", stage.rms_px) << "\n";
+    }
+  }
+
+  out << "\nParameter          value        std dev\n";
+  const CameraParams& params = result.camera.params();
+  static constexpr CameraParam kOrder[] = {kFx, kFy, kCx, kCy, kSkew, kK1, kK2, kP1, kP2, kK3};
+  for (const CameraParam p : kOrder) {
+    const std::string& name = camera_param_names()[p];
+    out << "  " << name << std::string(6 - name.size(), ' ') << format("%16.8g", params[p]);
+    out << (result.estimated[p] ? format("   %12.4g", result.std_dev[p]) : "   (held)");
+    out << "\n";
+  }
+  if (result.camera.image_width() > 0) {
+    out << "  image  " << result.camera.image_width() << " x " << result.camera.image_height()
+        << " px\n";
+  }
+  out << "\nRMS reprojection error: " << format("%.6g", result.rms_px) << " px per point ("
+      << result.num_points << " points, " << result.num_used_views << " views)\n";
+
+  // Views whose RMS stands out from the median are worth a look (a bad detection, a
+  // blurred image).
+  std::vector<double> rms;
+  for (const ViewResult& view : result.views) {
+    if (view.used) rms.push_back(view.rms_px);
+  }
+  double median = 0.0, worst = -1.0;
+  if (!rms.empty()) {
+    std::vector<double> sorted = rms;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    median = sorted[sorted.size() / 2];
+    worst = *std::max_element(rms.begin(), rms.end());
+  }
+  std::size_t name_width = 4;
+  for (const ViewResult& view : result.views) name_width = std::max(name_width, view.name.size());
+  out << "\nViews:\n    #  name" << std::string(name_width - 4, ' ') << "  points    rms_px\n";
+  int flagged = 0;
+  for (std::size_t i = 0; i < result.views.size(); ++i) {
+    const ViewResult& view = result.views[i];
+    char index[24];
+    std::snprintf(index, sizeof index, "%5zu", i + 1);
+    out << index << "  " << view.name << std::string(name_width - view.name.size(), ' ')
+        << format("  %6.0f", view.num_points);
+    if (!view.used) {
+      out << "   skipped: " << view.problem << "\n";
+      continue;
+    }
+    out << format("  %8.4f", view.rms_px);
+    if (view.rms_px == worst && rms.size() > 1) out << "  <- worst";
+    if (rms.size() > 2 && view.rms_px > 2.0 * median) {
+      out << "  ! > 2x median";
+      ++flagged;
+    }
+    out << "\n";
+  }
+  if (flagged > 0) {
+    out << "  " << flagged << " view(s) above twice the median RMS ("
+        << format("%.3g", median) << " px): check their corners\n";
+  }
+  out << "\nSolver: " << result.iterations << " iterations, "
+      << (result.converged ? "converged" : "not converged") << ", initial RMS "
+      << format("%.6g", result.initial_rms_px) << " px, " << format("%.3f", result.seconds)
+      << " s\n";
+  if (!options.output.empty()) {
+    out << "Wrote " << options.output << " (" << result_format_name(*options.format) << ")\n";
+  }
+}
+
+CalibrationOptions calibration_options(const AppOptions& options) {
+  CalibrationOptions co;
+  co.estimate_skew = options.skew;
+  const std::vector<std::string> names =
+      options.distortion == "none" ? std::vector<std::string>{} : split_list(options.distortion);
+  auto wanted = [&](const char* name) {
+    return std::find(names.begin(), names.end(), name) != names.end();
+  };
+  co.estimate_k1 = wanted("k1");
+  co.estimate_k2 = wanted("k2");
+  co.estimate_k3 = wanted("k3");
+  co.estimate_p1 = wanted("p1");
+  co.estimate_p2 = wanted("p2");
+  co.fix_principal_point = options.fix_principal_point;
+  co.fix_aspect_ratio = options.fix_aspect_ratio;
+  co.fix_focal_length = options.fix_focal;
+  co.image_width = options.image_width;
+  co.image_height = options.image_height;
+  co.num_threads = options.threads;
+  return co;
+}
+
+int run(int argc, char** argv) {
+  AppOptions options;
+  if (const std::optional<int> exit_code = parse_command_line(argc, argv, &options)) {
+    return *exit_code;
+  }
+  CalibrationOptions calibration = calibration_options(options);
+
+  if (!options.initial_guess.empty()) {
+    CalibrationFile guess = read_calibration(options.initial_guess);
+    if (!guess.ok()) {
+      print_error(guess.error->to_string());
+      return kExitInput;
+    }
+    calibration.initial_guess = guess.camera;
+    if (calibration.image_width == 0) {
+      calibration.image_width = guess.camera.image_width();
+      calibration.image_height = guess.camera.image_height();
+    }
+  }
+
+  InputViews input = load_views(options);
+  if (!options.quiet) {
+    // A directory of images beside the corner files would print a note per image; a few
+    // are enough to show what was ignored.
+    const std::size_t shown = options.verbose ? input.notes.size() : std::min<std::size_t>(5, input.notes.size());
+    for (std::size_t i = 0; i < shown; ++i) std::cerr << kProgram << ": note: " << input.notes[i] << "\n";
+    if (shown < input.notes.size()) {
+      std::cerr << kProgram << ": note: ... and " << input.notes.size() - shown
+                << " more files ignored (--verbose lists them)\n";
+    }
+    for (const IoError& w : input.warnings) {
+      std::cerr << kProgram << ": warning: " << w.to_string() << " (view skipped)\n";
+    }
+  }
+  if (!input.errors.empty()) {
+    for (const IoError& e : input.errors) print_error(e.to_string());
+    return kExitInput;
+  }
+  if (calibration.image_width == 0 && input.image_width > 0) {
+    calibration.image_width = input.image_width;
+    calibration.image_height = input.image_height;
+  }
+  if (options.format == ResultFormat::kRos && calibration.image_width == 0) {
+    print_error("--format ros: a ROS camera_info file needs the image size; give --image-size WxH");
+    return kExitUsage;
+  }
+
+  const CalibrationResult result = calibrate(input.views, calibration);
+  if (!options.quiet) {
+    for (const std::string& w : result.warnings) std::cerr << kProgram << ": warning: " << w << "\n";
+  }
+  if (!result.ok()) {
+    print_error(std::string("calibration failed (") + status_name(result.status) +
+                "): " + result.message);
+    std::cerr << kProgram << ": hint: " << hint_for(result.status) << "\n";
+    return kExitCalibration;
+  }
+
+  if (!options.output.empty()) {
+    ResultFileOptions file_options;
+    file_options.camera_name = options.camera_name;
+    const IoStatus written = write_result(options.output, *options.format, result, file_options);
+    if (!written.ok()) {
+      print_error(written.error->to_string());
+      return kExitInput;
+    }
+  }
+  if (!options.quiet) print_summary(options, result);
+  return kExitSuccess;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // The libraries report failures as values; this is the last line of defence against
+  // an exception from the standard library (e.g. std::bad_alloc on a huge input).
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    print_error(std::string("unexpected failure: ") + e.what());
+    return kExitInput;
+  }
+}

@@ -1,0 +1,20 @@
+# camcalib::io: everything that touches files and images (corner files, result files,
+# chessboard detection), with OpenCV behind it. The core stays free of all of it.
+add_library(camcalib_io
+  corner_io.cc
+  result_io.cc
+  file_util.cc
+  detect.cc
+)
+add_library(camcalib::io ALIAS camcalib_io)
+target_include_directories(camcalib_io PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# OpenCV is public (detect.h uses cv types). nlohmann-json is header-only and private to
+# result_io.cc: BUILD_INTERFACE keeps it out of the exported link interface of the static
+# library, so consumers of the package need not find nlohmann_json.
+target_link_libraries(camcalib_io
+  PUBLIC camcalib::camcalib ${OpenCV_LIBS}
+  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+target_compile_options(camcalib_io PRIVATE ${CAMCALIB_WARNINGS})
+set_target_properties(camcalib_io PROPERTIES EXPORT_NAME io VERSION ${PROJECT_VERSION})

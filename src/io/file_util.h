@@ -1,0 +1,33 @@
+// Internals of camcalib::io shared by the readers and writers: atomic file replacement,
+// exact number formatting, bounded file reading, and quoting of untrusted text.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "camcalib/io/io_error.h"
+
+namespace camcalib::detail {
+
+/// Writes `contents` to a new temporary file next to `path`, then renames it over `path`,
+/// so that readers see the old file or the whole new one, and a failure (disk full, no
+/// such directory) leaves no partial output. The temporary is removed on failure.
+IoStatus write_file_atomically(const std::string& path, const std::string& contents);
+
+/// Reads a whole file into `*text`, refusing files larger than `max_bytes` before
+/// allocating for them. Errors have line 0.
+IoStatus read_file_bounded(const std::string& path, std::uint64_t max_bytes, std::string* text);
+
+/// The shortest decimal that reads back (strtod, std::from_chars, cv::FileStorage) to
+/// exactly `value`; "nan" / "inf" / "-inf" for non-finite values.
+std::string format_double(double value);
+
+/// `text` made safe for a one-line message: non-printable bytes become \xNN and long
+/// text is cut to `max_chars` with "..." (hostile input must not garble stderr).
+std::string printable(std::string_view text, std::size_t max_chars = 40);
+
+/// The lower-case extension of `path` including the dot (".json"), or "".
+std::string lower_extension(const std::string& path);
+
+}  // namespace camcalib::detail
