@@ -46,7 +46,7 @@ if(CAMCALIB_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-if(CAMCALIB_BUILD_BENCH AND CAMCALIB_BUILD_IO)
+if(CAMCALIB_BUILD_BENCH AND CAMCALIB_BUILD_IO AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
 

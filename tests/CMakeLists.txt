@@ -26,4 +26,5 @@ camcalib_add_test(statistics_test SOURCES statistics_test.cc)
 # --- OpenCV agreement and everything OpenCV-facing ---
 if(CAMCALIB_BUILD_IO)
   camcalib_add_test(opencv_agreement_test SOURCES opencv_agreement_test.cc LIBS ${OpenCV_LIBS})
+  camcalib_add_test(detect_test SOURCES detect_test.cc LIBS camcalib::io ${OpenCV_LIBS})
 endif()

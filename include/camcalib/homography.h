@@ -26,6 +26,6 @@ HomographyResult estimate_homography(const std::vector<Eigen::Vector2d>& board_p
 /// True when the points are (nearly) collinear: the smaller eigenvalue of their 2x2
 /// scatter matrix is below `relative_threshold` times the larger one.
 bool points_are_collinear(const std::vector<Eigen::Vector2d>& points,
-                          double relative_threshold = 1e-10);
+                          double relative_threshold = 1e-8);
 
 }  // namespace camcalib

@@ -79,8 +79,11 @@ inline SyntheticScene make_scene(const Camera& camera, const SyntheticOptions& o
                              0.0);
     }
     const double roll = uniform(rng) * 0.4;
-    // Board rotation: tilt about x/y, then a small roll about the optical axis.
-    const Eigen::Quaterniond q = so3_exp(Eigen::Vector3d(0, 0, roll)) * so3_exp(tilt);
+    // Board rotation: tilt about x/y and a small roll, about the optical axis, or, for
+    // parallel views, about the board's own normal (so that every normal is the same).
+    const Eigen::Quaterniond q =
+        options.parallel ? so3_exp(tilt) * so3_exp(Eigen::Vector3d(0, 0, roll))
+                         : so3_exp(Eigen::Vector3d(0, 0, roll)) * so3_exp(tilt);
     const double depth = options.distance * board_w * (1.0 + 0.25 * uniform(rng));
     const Eigen::Vector3d offset(uniform(rng) * 0.45 * board_w, uniform(rng) * 0.35 * board_h,
                                  depth);

@@ -1,0 +1,150 @@
+// Chessboard detection: images in, grid corners (and camcalib::View) out.
+//
+//   camcalib::DetectOptions options;                  // SB detector, classic fallback
+//   camcalib::DetectDirResult found =
+//       camcalib::detect_corners_in_dir("images/", cv::Size(9, 6), 25.0, options);
+//   for (const auto& w : found.warnings) std::cerr << w.to_string() << "\n";
+//   if (found.ok()) calibrate(found.views, calibration_options);
+//
+// The pattern is given as OpenCV gives it: cv::Size(cols, rows), the number of *inner*
+// corners per row and per column (a board of 10 x 7 squares is 9 x 6). The corner in grid
+// row `row` and column `col` is the board point (col * square, row * square), as in the
+// grid corner-file format (docs/formats.md).
+//
+// Grid orientation. A detector may number the same physical board from either end, so
+// that (0, 0) is a different corner in different images. By default every detection is
+// normalised (see DetectOptions::normalise_orientation) so that, seen in the image,
+// columns run from the row direction clockwise (like u and v) and the square between
+// corners (0, 0), (0, 1), (1, 0), (1, 1) is a dark one. On a board with an odd number of
+// rows + cols (e.g. 9 x 6) this fixes the physical origin in every view; where rows + cols
+// is even the board looks the same turned by 180 degrees and only the handedness is
+// fixed; square patterns (rows == cols) keep a 90-degree ambiguity. cv::calibrateCamera
+// and camcalib::calibrate() accept any of these labelings view by view (each is a valid
+// planar grid); only the poses depend on it.
+//
+// Nothing here throws; OpenCV exceptions on bad images are caught and become warnings.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "camcalib/calibrate.h"
+#include "camcalib/io/corner_io.h"
+#include "camcalib/io/io_error.h"
+
+namespace camcalib {
+
+enum class ChessboardDetector {
+  /// cv::findChessboardCornersSB first, then the classic detector where it finds nothing.
+  kAuto,
+  /// cv::findChessboardCornersSB (CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY) only.
+  kSectorBased,
+  /// cv::findChessboardCorners (CALIB_CB_ADAPTIVE_THRESH | CALIB_CB_NORMALIZE_IMAGE)
+  /// followed by cv::cornerSubPix, as OpenCV's calibration sample does.
+  kClassic,
+};
+
+/// "auto", "sb", "classic".
+const char* detector_name(ChessboardDetector detector);
+
+/// What one image is doing in detect_corners_in_dir(), for a progress display.
+struct DetectProgress {
+  int done = 0;                  ///< Images finished so far, this one included.
+  int total = 0;                 ///< Images to process.
+  std::string name;              ///< File name (no directory) of the image just finished.
+  bool found = false;            ///< Whether it held a board.
+  double elapsed_seconds = 0.0;  ///< Since detect_corners_in_dir() started.
+  /// Estimated seconds until the last image is done (elapsed / done * remaining).
+  double eta_seconds = 0.0;
+};
+
+struct DetectOptions {
+  ChessboardDetector detector = ChessboardDetector::kAuto;
+  /// cornerSubPix of the classic detector: winSize is the *half* side of the search
+  /// window (11 -> 23 x 23 pixels, OpenCV's sample value); zeroZone is (-1, -1); stop
+  /// after `subpix_max_iterations` or when a step is below `subpix_epsilon` pixels.
+  int subpix_half_window = 11;
+  int subpix_max_iterations = 30;
+  double subpix_epsilon = 0.001;
+  /// Renumber each detection to the canonical orientation described in the file comment.
+  bool normalise_orientation = true;
+  /// Worker threads for detect_corners_in_dir(); 0: one per hardware thread.
+  int num_threads = 0;
+  /// Called once per image as it finishes, in the order they finish, always on the
+  /// thread that called detect_corners_in_dir() (never concurrently). May be empty.
+  std::function<void(const DetectProgress&)> progress;
+};
+
+/// One detected board.
+struct DetectedCorners {
+  std::string name;  ///< The image's file name without directory; empty if not from a file.
+  int rows = 0;      ///< Inner-corner rows (the pattern's height).
+  int cols = 0;      ///< Inner-corner columns (the pattern's width).
+  /// rows * cols pixels (u, v), row-major: corner (row, col) is pixels[row * cols + col].
+  std::vector<Eigen::Vector2d> pixels;
+  /// The detector that found the board: kSectorBased or kClassic (never kAuto).
+  ChessboardDetector detector = ChessboardDetector::kClassic;
+  /// True when normalisation renumbered the detector's output.
+  bool reoriented = false;
+  /// False when the squares' colours could not be told apart, so that the 180-degree
+  /// ambiguity was left as the detector returned it.
+  bool origin_fixed = false;
+};
+
+/// The board points (col * square, row * square) and pixels of a detection.
+View to_view(const DetectedCorners& corners, double square = 1.0);
+
+/// The detection as (row, col, pixel) triples for write_grid_corner_file().
+std::vector<GridCorner> to_grid_corners(const DetectedCorners& corners);
+
+/// Finds a chessboard of `pattern` = (cols, rows) inner corners in `image` (8-bit, 1, 3
+/// or 4 channels; colour is converted to grey). Returns false, leaving `*out` untouched,
+/// when there is no complete board, the image is empty or unsupported, or the pattern is
+/// smaller than 3 x 3. `out->name` is left as it was.
+bool detect_chessboard(const cv::Mat& image, cv::Size pattern, DetectedCorners* out,
+                       const DetectOptions& options = {});
+
+/// The boards found in the images of a directory.
+struct DetectDirResult {
+  /// One per image holding a board, in natural order of the file names; board points
+  /// scaled by `square`; `name` is the image's file name. Empty when there are errors.
+  std::vector<View> views;
+  std::vector<DetectedCorners> corners;  ///< Parallel to `views`.
+  std::vector<std::string> files;        ///< The path of each view, parallel to `views`.
+  /// What makes the directory unusable: it cannot be listed, holds no image, no image
+  /// can be read, the images differ in size, no image holds a board, bad arguments.
+  std::vector<IoError> errors;
+  /// Images that could not be read or hold no complete board; they are skipped.
+  std::vector<IoError> warnings;
+  /// Entries that are not images by their extension and were not read.
+  std::vector<std::string> notes;
+  int image_width = 0;   ///< Common size of the readable images; 0 when unknown.
+  int image_height = 0;
+  int num_images = 0;    ///< Image files looked at.
+  double seconds = 0.0;  ///< Wall time.
+
+  bool ok() const { return errors.empty(); }
+};
+
+/// Detects `pattern` = (cols, rows) inner corners in every image file of `dir` (by
+/// extension: .jpg .jpeg .png .bmp .tif .tiff .pgm .ppm .pbm .pnm .webp .jp2, any case;
+/// not recursive), on `options.num_threads` threads. The output order is the natural
+/// order of the file names whatever the threads do. `square` (> 0) scales the views.
+DetectDirResult detect_corners_in_dir(const std::string& dir, cv::Size pattern,
+                                      double square = 1.0, const DetectOptions& options = {});
+
+/// The corner-file name of an image: its name with the extension replaced by ".txt"
+/// ("left01.jpg" -> "left01.txt").
+std::string corner_file_name(const std::string& image_name);
+
+/// Writes one grid corner file per detection into `out_dir` (created if missing), named
+/// by corner_file_name(). Returns one error per file that could not be written, and an
+/// error (writing nothing) when two images would share a corner-file name.
+std::vector<IoError> write_corner_files(const std::string& out_dir,
+                                        const std::vector<DetectedCorners>& corners);
+
+}  // namespace camcalib

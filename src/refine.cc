@@ -1,0 +1,127 @@
+#include "camcalib/refine.h"
+
+#include <Eigen/Dense>
+
+namespace camcalib {
+
+bool ReprojectionCost::Evaluate(double const* const* parameters, double* residuals,
+                                double** jacobians) const {
+  const Eigen::Map<const CameraParams> camera(parameters[0]);
+  const double* pose = parameters[1];
+  const Eigen::Vector3d v(pose[0], pose[1], pose[2]);
+  const double w = pose[3];
+  const Eigen::Vector3d t(pose[4], pose[5], pose[6]);
+  const Eigen::Vector3d p_board(board_x_, board_y_, 0.0);
+
+  // R(q) p = p + 2 w (v x p) + 2 v x (v x p) for a unit quaternion q = (w, v).
+  const Eigen::Vector3d v_cross_p = v.cross(p_board);
+  const Eigen::Vector3d p_cam = p_board + 2.0 * w * v_cross_p + 2.0 * v.cross(v_cross_p) + t;
+
+  Eigen::Vector2d pixel;
+  Eigen::Matrix<double, 2, kNumCameraParams> J_camera;
+  Eigen::Matrix<double, 2, 3> J_point;
+  const bool want_camera = jacobians != nullptr && jacobians[0] != nullptr;
+  const bool want_pose = jacobians != nullptr && jacobians[1] != nullptr;
+  if (!project_point(camera, p_cam, &pixel, want_camera ? &J_camera : nullptr,
+                     want_pose ? &J_point : nullptr)) {
+    return false;  // Behind the camera: Ceres rejects the step.
+  }
+  residuals[0] = pixel.x() - u_;
+  residuals[1] = pixel.y() - v_;
+
+  if (want_camera) {
+    Eigen::Map<Eigen::Matrix<double, 2, kNumCameraParams, Eigen::RowMajor>> J(jacobians[0]);
+    J = J_camera;
+  }
+  if (want_pose) {
+    // d P_cam / d(qx qy qz qw tx ty tz), from the formula above.
+    Eigen::Matrix<double, 3, 7> J_pcam_pose;
+    J_pcam_pose.leftCols<3>() = -2.0 * w * skew(p_board) +
+                                2.0 * (v.dot(p_board) * Eigen::Matrix3d::Identity() +
+                                       v * p_board.transpose() - 2.0 * p_board * v.transpose());
+    J_pcam_pose.col(3) = 2.0 * v_cross_p;
+    J_pcam_pose.rightCols<3>().setIdentity();
+    Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(jacobians[1]);
+    J.noalias() = J_point * J_pcam_pose;
+  }
+  return true;
+}
+
+bool SE3Manifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {
+  const SE3 T = SE3::from_parameters(x);
+  const Eigen::Map<const Vector6d> xi(delta);
+  (SE3::exp(xi) * T).to_parameters(x_plus_delta);
+  return true;
+}
+
+bool SE3Manifold::PlusJacobian(const double* x, double* jacobian) const {
+  // d Plus(x, delta) / d delta at delta = 0 for T <- exp(delta) T:
+  //   q' = (1, phi/2) (x) q  ->  d v'/d phi = (w I - [v]_x) / 2,  d w'/d phi = -v^T / 2
+  //   t' = Exp(phi) t + V(phi) rho  ->  d t'/d rho = I,  d t'/d phi = -[t]_x
+  const Eigen::Vector3d v(x[0], x[1], x[2]);
+  const double w = x[3];
+  const Eigen::Vector3d t(x[4], x[5], x[6]);
+  Eigen::Map<Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> J(jacobian);
+  J.setZero();
+  J.block<3, 3>(0, 3) = 0.5 * (w * Eigen::Matrix3d::Identity() - skew(v));
+  J.block<1, 3>(3, 3) = -0.5 * v.transpose();
+  J.block<3, 3>(4, 0).setIdentity();
+  J.block<3, 3>(4, 3) = -skew(t);
+  return true;
+}
+
+bool SE3Manifold::Minus(const double* y, const double* x, double* y_minus_x) const {
+  const SE3 Y = SE3::from_parameters(y);
+  const SE3 X = SE3::from_parameters(x);
+  Eigen::Map<Vector6d> delta(y_minus_x);
+  delta = (Y * X.inverse()).log();
+  return true;
+}
+
+bool SE3Manifold::MinusJacobian(const double* x, double* jacobian) const {
+  // d Minus(y, x) / d y at y = x; the left inverse of PlusJacobian:
+  //   phi = 2 vec(dq (x) q*)  ->  d phi/d v = 2 (w I + [v]_x),  d phi/d w = -2 v
+  //   rho = dt + [t]_x phi
+  const Eigen::Vector3d v(x[0], x[1], x[2]);
+  const double w = x[3];
+  const Eigen::Vector3d t(x[4], x[5], x[6]);
+  Eigen::Matrix<double, 3, 4> J_phi_q;
+  J_phi_q.leftCols<3>() = 2.0 * (w * Eigen::Matrix3d::Identity() + skew(v));
+  J_phi_q.col(3) = -2.0 * v;
+  Eigen::Map<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> J(jacobian);
+  J.setZero();
+  J.block<3, 4>(3, 0) = J_phi_q;
+  J.block<3, 4>(0, 0) = skew(t) * J_phi_q;
+  J.block<3, 3>(0, 4).setIdentity();
+  return true;
+}
+
+bool LinearSubspaceManifold::Plus(const double* x, const double* delta,
+                                  double* x_plus_delta) const {
+  const int n = AmbientSize(), k = TangentSize();
+  Eigen::Map<Eigen::VectorXd>(x_plus_delta, n) =
+      Eigen::Map<const Eigen::VectorXd>(x, n) + basis_ * Eigen::Map<const Eigen::VectorXd>(delta, k);
+  return true;
+}
+
+bool LinearSubspaceManifold::PlusJacobian(const double*, double* jacobian) const {
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      jacobian, AmbientSize(), TangentSize()) = basis_;
+  return true;
+}
+
+bool LinearSubspaceManifold::Minus(const double* y, const double* x, double* y_minus_x) const {
+  const int n = AmbientSize(), k = TangentSize();
+  Eigen::Map<Eigen::VectorXd>(y_minus_x, k) =
+      basis_.transpose() *
+      (Eigen::Map<const Eigen::VectorXd>(y, n) - Eigen::Map<const Eigen::VectorXd>(x, n));
+  return true;
+}
+
+bool LinearSubspaceManifold::MinusJacobian(const double*, double* jacobian) const {
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      jacobian, TangentSize(), AmbientSize()) = basis_.transpose();
+  return true;
+}
+
+}  // namespace camcalib

@@ -1,0 +1,311 @@
+// The whole calibration: exact recovery on noise-free views, the options, and every
+// failure status from a crafted input.
+#include "camcalib/calibrate.h"
+
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "support/synthetic.h"
+
+namespace camcalib {
+namespace {
+
+void expect_params_near(const CameraParams& actual, const CameraParams& expected,
+                        double relative) {
+  for (int i = 0; i < kNumCameraParams; ++i) {
+    // Relative to the parameter's own size, or to a scale typical of its kind.
+    const double scale = std::max(std::abs(expected[i]), i < kSkew ? 1.0 : 1e-3);
+    EXPECT_NEAR(actual[i], expected[i], relative * scale) << camera_param_names()[i];
+  }
+}
+
+void expect_finite(const CalibrationResult& result) {
+  EXPECT_TRUE(result.camera.params().allFinite());
+  EXPECT_TRUE(std::isfinite(result.rms_px));
+  EXPECT_TRUE(result.std_dev.allFinite());
+  EXPECT_FALSE(result.message.empty());
+}
+
+testing::SyntheticScene scene_with(int num_views, bool skew = false, double noise = 0.0,
+                                   unsigned seed = 1) {
+  testing::SyntheticOptions options;
+  options.num_views = num_views;
+  options.noise_px = noise;
+  options.seed = seed;
+  return testing::make_scene(testing::default_synthetic_camera(skew), options);
+}
+
+TEST(CalibrateTest, ExactRecoveryFromNoiseFreeViews) {
+  const auto scene = scene_with(12);
+  const CalibrationResult result = calibrate(scene.views);
+  ASSERT_TRUE(result.ok()) << result.message;
+  expect_params_near(result.camera.params(), scene.camera.params(), 1e-8);
+  EXPECT_LT(result.rms_px, 1e-8);
+  EXPECT_TRUE(result.converged);
+  EXPECT_EQ(result.num_used_views, 12);
+  EXPECT_EQ(result.num_points, 12 * 88);
+  for (size_t v = 0; v < scene.views.size(); ++v) {
+    EXPECT_TRUE(result.views[v].used);
+    EXPECT_LT((result.views[v].T_cam_board.matrix() - scene.T_cam_board[v].matrix()).norm(),
+              1e-8);
+    EXPECT_EQ(result.views[v].residuals.size(), 88u);
+  }
+  EXPECT_EQ(result.estimated_names(),
+            (std::vector<std::string>{"fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2"}));
+  ASSERT_EQ(result.stages.size(), 4u);
+  EXPECT_EQ(result.stages.back().name, "refinement");
+  EXPECT_EQ(result.camera.image_width(), 0);
+}
+
+TEST(CalibrateTest, ExactRecoveryWithFreeSkew) {
+  const auto scene = scene_with(12, /*skew=*/true);
+  CalibrationOptions options;
+  options.estimate_skew = true;
+  const CalibrationResult result = calibrate(scene.views, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  expect_params_near(result.camera.params(), scene.camera.params(), 1e-8);
+  EXPECT_TRUE(result.estimated[kSkew]);
+}
+
+TEST(CalibrateTest, HeldParametersStayAndTheOthersRecover) {
+  const auto scene = scene_with(12);
+  const CameraParams truth = scene.camera.params();
+  CalibrationOptions options;
+  options.fix_principal_point = true;
+  options.fix_aspect_ratio = true;
+  options.estimate_k3 = false;
+  options.estimate_p1 = false;
+  options.estimate_p2 = false;
+  // A guess with the true principal point and ratio; distortion terms held at its values.
+  Camera guess = scene.camera;
+  guess.mutable_params()[kFx] *= 1.05;
+  guess.mutable_params()[kFy] *= 1.05;
+  guess.mutable_params()[kK1] = 0.0;
+  guess.mutable_params()[kK2] = 0.0;
+  options.initial_guess = guess;
+  const CalibrationResult result = calibrate(scene.views, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  expect_params_near(result.camera.params(), truth, 1e-8);
+  EXPECT_EQ(result.camera.params()[kCx], truth[kCx]);
+  EXPECT_EQ(result.camera.params()[kP1], truth[kP1]);
+  EXPECT_NEAR(result.camera.params()[kFx] / result.camera.params()[kFy], truth[kFx] / truth[kFy],
+              1e-14);
+  EXPECT_FALSE(result.estimated[kCx]);
+  EXPECT_FALSE(result.estimated[kK3]);
+  EXPECT_EQ(result.std_dev[kCx], 0.0);
+}
+
+TEST(CalibrateTest, FixedFocalLengthFromGuess) {
+  const auto scene = scene_with(8);
+  CalibrationOptions options;
+  options.fix_focal_length = true;
+  options.initial_guess = scene.camera;
+  options.initial_guess->mutable_params()[kCx] += 10;
+  const CalibrationResult result = calibrate(scene.views, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(result.camera.params()[kFx], scene.camera.params()[kFx]);
+  EXPECT_NEAR(result.camera.params()[kCx], scene.camera.params()[kCx], 1e-6);
+}
+
+TEST(CalibrateTest, FixedPrincipalPointAtImageCentreWithoutGuess) {
+  Camera camera = testing::default_synthetic_camera();
+  camera.mutable_params()[kCx] = 639.5;
+  camera.mutable_params()[kCy] = 479.5;
+  testing::SyntheticOptions so;
+  so.num_views = 6;
+  const auto scene = testing::make_scene(camera, so);
+  CalibrationOptions options;
+  options.fix_principal_point = true;
+  options.image_width = 1280;
+  options.image_height = 960;
+  const CalibrationResult result = calibrate(scene.views, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  expect_params_near(result.camera.params(), camera.params(), 1e-8);
+  EXPECT_EQ(result.camera.image_width(), 1280);
+}
+
+TEST(CalibrateTest, NoDistortionModel) {
+  Camera camera = testing::default_synthetic_camera();
+  camera.mutable_params().tail<5>().setZero();
+  testing::SyntheticOptions so;
+  so.num_views = 5;
+  const auto scene = testing::make_scene(camera, so);
+  CalibrationOptions options;
+  options.estimate_k1 = options.estimate_k2 = options.estimate_k3 = false;
+  options.estimate_p1 = options.estimate_p2 = false;
+  const CalibrationResult result = calibrate(scene.views, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  expect_params_near(result.camera.params(), camera.params(), 1e-8);
+  EXPECT_EQ(result.estimated_names(), (std::vector<std::string>{"fx", "fy", "cx", "cy"}));
+}
+
+// --- Failures: each status from a crafted input, never NaN, never an abort ---
+
+TEST(CalibrateFailureTest, NoViewsAndASingleView) {
+  CalibrationResult result = calibrate({});
+  EXPECT_EQ(result.status, Status::kTooFewViews);
+  expect_finite(result);
+  const auto scene = scene_with(1);
+  result = calibrate(scene.views);
+  EXPECT_EQ(result.status, Status::kTooFewViews);
+  EXPECT_NE(result.message.find("at least 2"), std::string::npos) << result.message;
+  expect_finite(result);
+}
+
+TEST(CalibrateFailureTest, FreeSkewWithTwoViews) {
+  const auto scene = scene_with(2);
+  CalibrationOptions options;
+  options.estimate_skew = true;
+  const CalibrationResult result = calibrate(scene.views, options);
+  EXPECT_EQ(result.status, Status::kTooFewViews);
+  EXPECT_NE(result.message.find("at least 3"), std::string::npos);
+}
+
+TEST(CalibrateFailureTest, TooFewPointsInEveryView) {
+  auto scene = scene_with(5);
+  for (auto& view : scene.views) {
+    view.board_points.resize(3);
+    view.image_points.resize(3);
+  }
+  const CalibrationResult result = calibrate(scene.views);
+  EXPECT_EQ(result.status, Status::kTooFewPoints);
+  EXPECT_NE(result.message.find("fewer than 4"), std::string::npos) << result.message;
+  EXPECT_EQ(result.warnings.size(), 5u);
+  expect_finite(result);
+}
+
+TEST(CalibrateFailureTest, ViewWithTooFewPointsIsSkippedWithAWarning) {
+  auto scene = scene_with(6);
+  scene.views[2].board_points.resize(3);
+  scene.views[2].image_points.resize(3);
+  const CalibrationResult result = calibrate(scene.views);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_FALSE(result.views[2].used);
+  EXPECT_EQ(result.num_used_views, 5);
+  ASSERT_EQ(result.warnings.size(), 1u);
+  EXPECT_NE(result.warnings[0].find("view2"), std::string::npos);
+}
+
+TEST(CalibrateFailureTest, CollinearPoints) {
+  auto scene = scene_with(4);
+  for (auto& view : scene.views) {
+    // Keep only the first row of the board: 11 collinear points.
+    view.board_points.resize(11);
+    view.image_points.resize(11);
+  }
+  const CalibrationResult result = calibrate(scene.views);
+  EXPECT_EQ(result.status, Status::kCollinearPoints);
+  EXPECT_NE(result.message.find("line"), std::string::npos) << result.message;
+  expect_finite(result);
+}
+
+TEST(CalibrateFailureTest, ParallelViews) {
+  testing::SyntheticOptions so;
+  so.num_views = 8;
+  so.parallel = true;
+  const auto scene = testing::make_scene(testing::default_synthetic_camera(), so);
+  const CalibrationResult result = calibrate(scene.views);
+  EXPECT_EQ(result.status, Status::kDegenerateViews);
+  EXPECT_NE(result.message.find("parallel"), std::string::npos) << result.message;
+  expect_finite(result);
+}
+
+TEST(CalibrateFailureTest, NoisyParallelViews) {
+  testing::SyntheticOptions so;
+  so.num_views = 8;
+  so.parallel = true;
+  so.noise_px = 0.3;
+  const auto scene = testing::make_scene(testing::default_synthetic_camera(), so);
+  const CalibrationResult result = calibrate(scene.views);
+  EXPECT_EQ(result.status, Status::kDegenerateViews) << result.message;
+  expect_finite(result);
+}
+
+TEST(CalibrateFailureTest, IdenticalViews) {
+  auto scene = scene_with(1);
+  std::vector<View> views(5, scene.views[0]);
+  const CalibrationResult result = calibrate(views);
+  EXPECT_EQ(result.status, Status::kDegenerateViews) << result.message;
+  expect_finite(result);
+}
+
+TEST(CalibrateFailureTest, NoConvergence) {
+  const auto scene = scene_with(10, false, 0.5);
+  CalibrationOptions options;
+  options.max_iterations = 1;
+  const CalibrationResult result = calibrate(scene.views, options);
+  EXPECT_EQ(result.status, Status::kNoConvergence);
+  EXPECT_NE(result.message.find("did not converge"), std::string::npos) << result.message;
+  EXPECT_FALSE(result.converged);
+  expect_finite(result);
+}
+
+TEST(CalibrateFailureTest, NonFiniteAndMismatchedInput) {
+  auto scene = scene_with(4);
+  auto views = scene.views;
+  views[1].image_points[5].x() = std::numeric_limits<double>::quiet_NaN();
+  CalibrationResult result = calibrate(views);
+  EXPECT_EQ(result.status, Status::kInvalidInput);
+  EXPECT_NE(result.message.find("view1"), std::string::npos);
+  EXPECT_NE(result.message.find("point 5"), std::string::npos);
+  expect_finite(result);
+
+  views = scene.views;
+  views[0].board_points[0].y() = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(calibrate(views).status, Status::kInvalidInput);
+
+  views = scene.views;
+  views[3].image_points.pop_back();
+  result = calibrate(views);
+  EXPECT_EQ(result.status, Status::kInvalidInput);
+  EXPECT_NE(result.message.find("image points"), std::string::npos);
+}
+
+TEST(CalibrateFailureTest, HugeCoordinatesNeverGiveNaN) {
+  auto scene = scene_with(4);
+  for (auto& view : scene.views) {
+    for (auto& p : view.image_points) p *= 1e300;
+  }
+  const CalibrationResult result = calibrate(scene.views);
+  EXPECT_FALSE(result.ok());
+  expect_finite(result);
+}
+
+TEST(CalibrateFailureTest, BadOptions) {
+  const auto scene = scene_with(4);
+  CalibrationOptions options;
+  options.fix_focal_length = true;
+  CalibrationResult result = calibrate(scene.views, options);
+  EXPECT_EQ(result.status, Status::kInvalidInput);
+  EXPECT_NE(result.message.find("initial guess"), std::string::npos);
+
+  options = {};
+  options.fix_principal_point = true;
+  result = calibrate(scene.views, options);
+  EXPECT_EQ(result.status, Status::kInvalidInput);
+  EXPECT_NE(result.message.find("image size"), std::string::npos);
+
+  options = {};
+  options.fix_aspect_ratio = true;
+  options.aspect_ratio = -1.0;
+  EXPECT_EQ(calibrate(scene.views, options).status, Status::kInvalidInput);
+
+  options = {};
+  options.initial_guess = Camera(Intrinsics{-5, 5, 0, 0, 0}, Distortion{});
+  EXPECT_EQ(calibrate(scene.views, options).status, Status::kInvalidInput);
+
+  options = {};
+  options.max_iterations = 0;
+  EXPECT_EQ(calibrate(scene.views, options).status, Status::kInvalidInput);
+}
+
+TEST(CalibrateTest, StatusNames) {
+  EXPECT_STREQ(status_name(Status::kSuccess), "success");
+  EXPECT_STREQ(status_name(Status::kDegenerateViews), "degenerate views");
+  EXPECT_STREQ(status_name(Status::kNoConvergence), "no convergence");
+}
+
+}  // namespace
+}  // namespace camcalib

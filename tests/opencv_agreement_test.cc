@@ -1,0 +1,149 @@
+// Agreement with cv::calibrateCamera on identical observations: synthetic views, and the
+// corners of OpenCV's sample images left01..left14 (data/left, see data/README.md).
+// Both minimise the same cost; run to tight tolerances they reach the same minimum.
+#include <cfloat>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+
+#include "camcalib/calibrate.h"
+#include "support/synthetic.h"
+
+namespace camcalib {
+namespace {
+
+struct OpenCvCalibration {
+  cv::Mat K, dist;
+  std::vector<cv::Mat> rvecs, tvecs;
+  cv::Mat std_dev_intrinsics;
+  double rms = 0.0;
+};
+
+OpenCvCalibration opencv_calibrate(const std::vector<View>& views, cv::Size size) {
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image;
+  for (const auto& view : views) {
+    std::vector<cv::Point3f> o;
+    std::vector<cv::Point2f> i;
+    for (size_t k = 0; k < view.board_points.size(); ++k) {
+      o.emplace_back(static_cast<float>(view.board_points[k].x()),
+                     static_cast<float>(view.board_points[k].y()), 0.0f);
+      i.emplace_back(static_cast<float>(view.image_points[k].x()),
+                     static_cast<float>(view.image_points[k].y()));
+    }
+    object.push_back(o);
+    image.push_back(i);
+  }
+  OpenCvCalibration out;
+  cv::Mat std_extrinsic, per_view;
+  out.rms = cv::calibrateCamera(
+      object, image, size, out.K, out.dist, out.rvecs, out.tvecs, out.std_dev_intrinsics,
+      std_extrinsic, per_view, 0,
+      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 1000, DBL_EPSILON));
+  return out;
+}
+
+// OpenCV takes float coordinates: give camcalib the very same values.
+std::vector<View> as_float(std::vector<View> views) {
+  for (auto& view : views) {
+    for (auto& p : view.board_points) p = p.cast<float>().cast<double>();
+    for (auto& p : view.image_points) p = p.cast<float>().cast<double>();
+  }
+  return views;
+}
+
+void expect_agreement(const CalibrationResult& ours, const OpenCvCalibration& theirs,
+                      double relative) {
+  const CameraParams& p = ours.camera.params();
+  const double cv_params[9] = {theirs.K.at<double>(0, 0), theirs.K.at<double>(1, 1),
+                               theirs.K.at<double>(0, 2), theirs.K.at<double>(1, 2),
+                               theirs.dist.at<double>(0), theirs.dist.at<double>(1),
+                               theirs.dist.at<double>(4), theirs.dist.at<double>(2),
+                               theirs.dist.at<double>(3)};
+  const int ours_index[9] = {kFx, kFy, kCx, kCy, kK1, kK2, kK3, kP1, kP2};
+  for (int i = 0; i < 9; ++i) {
+    EXPECT_NEAR(p[ours_index[i]], cv_params[i], relative * std::abs(cv_params[i]))
+        << camera_param_names()[ours_index[i]];
+  }
+  EXPECT_NEAR(ours.rms_px, theirs.rms, 1e-6);
+}
+
+TEST(OpenCvAgreementTest, SyntheticNoisyViews) {
+  testing::SyntheticOptions so;
+  so.num_views = 20;
+  so.noise_px = 0.3;
+  so.seed = 77;
+  const auto scene = testing::make_scene(testing::default_synthetic_camera(), so);
+  const auto views = as_float(scene.views);
+  const CalibrationResult ours = calibrate(views);
+  ASSERT_TRUE(ours.ok()) << ours.message;
+  const OpenCvCalibration theirs = opencv_calibrate(views, cv::Size(1280, 960));
+  expect_agreement(ours, theirs, 1e-6);
+  // The standard deviations agree too (OpenCV uses the same sigma^2 = SSR / (2N - p)).
+  const int cv_index[9] = {0, 1, 2, 3, 4, 5, 8, 6, 7};  // fx fy cx cy k1 k2 k3 p1 p2
+  const int ours_index[9] = {kFx, kFy, kCx, kCy, kK1, kK2, kK3, kP1, kP2};
+  for (int i = 0; i < 9; ++i) {
+    const double cv_sd = theirs.std_dev_intrinsics.at<double>(cv_index[i]);
+    EXPECT_NEAR(ours.std_dev[ours_index[i]], cv_sd, 1e-3 * cv_sd)
+        << camera_param_names()[ours_index[i]];
+  }
+}
+
+// Reads a grid-format corner file (rows,cols then row,col,u,v) without the I/O library,
+// so that this test depends on the core and OpenCV only.
+View read_grid_file(const std::string& path, double square) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << "missing " << path;
+  View view;
+  view.name = path;
+  std::string line;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    for (char& c : line) {
+      if (c == ',') c = ' ';
+    }
+    std::istringstream fields(line);
+    if (header) {
+      int rows, cols;
+      fields >> rows >> cols;
+      header = false;
+      continue;
+    }
+    double row, col, u, v;
+    fields >> row >> col >> u >> v;
+    view.board_points.emplace_back(col * square, row * square);
+    view.image_points.emplace_back(u, v);
+  }
+  return view;
+}
+
+TEST(OpenCvAgreementTest, OpenCvLeftSampleCorners) {
+  std::vector<View> views;
+  for (int i = 1; i <= 14; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "%s/data/left/left%02d.txt", CAMCALIB_SOURCE_DIR, i);
+    views.push_back(read_grid_file(name, 25.0));
+    ASSERT_EQ(views.back().board_points.size(), 54u) << name;
+  }
+  views = as_float(views);
+  CalibrationOptions options;
+  options.image_width = 640;
+  options.image_height = 480;
+  const CalibrationResult ours = calibrate(views, options);
+  ASSERT_TRUE(ours.ok()) << ours.message;
+  const OpenCvCalibration theirs = opencv_calibrate(views, cv::Size(640, 480));
+  expect_agreement(ours, theirs, 1e-6);
+  for (size_t v = 0; v < views.size(); ++v) {
+    const Eigen::Vector3d tvec(theirs.tvecs[v].at<double>(0), theirs.tvecs[v].at<double>(1),
+                               theirs.tvecs[v].at<double>(2));
+    EXPECT_LT((ours.views[v].T_cam_board.translation() - tvec).norm(), 1e-5 * tvec.norm());
+  }
+}
+
+}  // namespace
+}  // namespace camcalib

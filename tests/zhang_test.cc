@@ -1,0 +1,160 @@
+// Steps 2-4: closed-form intrinsics (zero and free skew), extrinsics and linear
+// distortion, exact on noise-free synthetic views; degenerate inputs fail cleanly.
+#include "camcalib/zhang.h"
+
+#include <gtest/gtest.h>
+
+#include "camcalib/distortion_init.h"
+#include "camcalib/extrinsics.h"
+#include "camcalib/homography.h"
+#include "support/synthetic.h"
+
+namespace camcalib {
+namespace {
+
+std::vector<Eigen::Matrix3d> homographies_of(const testing::SyntheticScene& scene) {
+  std::vector<Eigen::Matrix3d> hs;
+  for (const auto& view : scene.views) {
+    const HomographyResult h = estimate_homography(view.board_points, view.image_points);
+    EXPECT_TRUE(h.ok) << h.problem;
+    hs.push_back(h.H);
+  }
+  return hs;
+}
+
+Camera pinhole(bool skew) {
+  Camera camera = testing::default_synthetic_camera(skew);
+  camera.mutable_params().tail<5>().setZero();
+  return camera;
+}
+
+double relative_error(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return (a - b).norm() / b.norm();
+}
+
+TEST(ZhangTest, ZeroSkewExactRecovery) {
+  testing::SyntheticOptions options;
+  options.num_views = 2;
+  const auto scene = testing::make_scene(pinhole(false), options);
+  const IntrinsicsInitResult init = intrinsics_closed_form(homographies_of(scene), false);
+  ASSERT_TRUE(init.ok) << init.problem;
+  EXPECT_LT(relative_error(init.K, scene.camera.K()), 1e-8);
+  EXPECT_EQ(init.K(0, 1), 0.0);
+}
+
+TEST(ZhangTest, FreeSkewExactRecovery) {
+  testing::SyntheticOptions options;
+  options.num_views = 3;
+  const auto scene = testing::make_scene(pinhole(true), options);
+  const IntrinsicsInitResult init = intrinsics_closed_form(homographies_of(scene), true);
+  ASSERT_TRUE(init.ok) << init.problem;
+  EXPECT_LT(relative_error(init.K, scene.camera.K()), 1e-8);
+  EXPECT_NEAR(init.K(0, 1), 1.5, 1e-6);
+}
+
+TEST(ZhangTest, KnownPrincipalPointNeedsOneView) {
+  testing::SyntheticOptions options;
+  options.num_views = 1;
+  const auto scene = testing::make_scene(pinhole(false), options);
+  const Eigen::Vector2d centre(scene.camera.params()[kCx], scene.camera.params()[kCy]);
+  const IntrinsicsInitResult init = intrinsics_closed_form(homographies_of(scene), false, &centre);
+  ASSERT_TRUE(init.ok) << init.problem;
+  EXPECT_LT(relative_error(init.K, scene.camera.K()), 1e-8);
+}
+
+TEST(ZhangTest, TooFewViewsFail) {
+  testing::SyntheticOptions options;
+  options.num_views = 2;
+  const auto scene = testing::make_scene(pinhole(true), options);
+  const auto hs = homographies_of(scene);
+  IntrinsicsInitResult init = intrinsics_closed_form(hs, true);
+  EXPECT_FALSE(init.ok);
+  EXPECT_NE(init.problem.find("at least 3"), std::string::npos);
+  init = intrinsics_closed_form({hs[0]}, false);
+  EXPECT_FALSE(init.ok);
+  EXPECT_NE(init.problem.find("at least 2"), std::string::npos);
+}
+
+TEST(ZhangTest, ParallelViewsFail) {
+  testing::SyntheticOptions options;
+  options.num_views = 6;
+  options.parallel = true;
+  const auto scene = testing::make_scene(pinhole(false), options);
+  const IntrinsicsInitResult init = intrinsics_closed_form(homographies_of(scene), false);
+  EXPECT_FALSE(init.ok);
+  EXPECT_NE(init.problem.find("parallel"), std::string::npos);
+  EXPECT_TRUE(init.K.allFinite());
+}
+
+TEST(ZhangTest, GarbageHomographiesFailWithoutNaN) {
+  std::vector<Eigen::Matrix3d> hs(4, Eigen::Matrix3d::Identity());
+  IntrinsicsInitResult init = intrinsics_closed_form(hs, false);
+  EXPECT_FALSE(init.ok);
+  hs[0](0, 0) = std::numeric_limits<double>::quiet_NaN();
+  init = intrinsics_closed_form(hs, false);
+  EXPECT_FALSE(init.ok);
+  EXPECT_TRUE(init.K.allFinite());
+}
+
+TEST(ExtrinsicsTest, ExactRecoveryWithBoardInFront) {
+  testing::SyntheticOptions options;
+  options.num_views = 10;
+  const auto scene = testing::make_scene(pinhole(false), options);
+  const auto hs = homographies_of(scene);
+  for (size_t v = 0; v < hs.size(); ++v) {
+    // Either sign of H gives the same pose: the one with the board in front.
+    for (double sign : {1.0, -1.0}) {
+      const SE3 T = pose_from_homography(scene.camera.K(), sign * hs[v]);
+      EXPECT_GT(T.translation().z(), 0.0);
+      EXPECT_LT((T.matrix() - scene.T_cam_board[v].matrix()).norm(), 1e-8);
+    }
+  }
+}
+
+TEST(DistortionInitTest, ExactRecoveryWithTruePosesAndIntrinsics) {
+  testing::SyntheticOptions options;
+  options.num_views = 10;
+  const auto scene = testing::make_scene(testing::default_synthetic_camera(), options);
+  std::vector<DistortionInitView> views;
+  for (size_t v = 0; v < scene.views.size(); ++v) {
+    views.push_back({&scene.views[v].board_points, &scene.views[v].image_points,
+                     scene.T_cam_board[v]});
+  }
+  Distortion d;
+  ASSERT_TRUE(distortion_linear(scene.camera.K(), views, {true, true, true, true, true}, &d));
+  const Distortion truth = scene.camera.distortion();
+  EXPECT_NEAR(d.k1, truth.k1, 1e-8 * std::abs(truth.k1));
+  EXPECT_NEAR(d.k2, truth.k2, 1e-8 * std::abs(truth.k2));
+  EXPECT_NEAR(d.k3, truth.k3, 1e-7 * std::abs(truth.k3));
+  EXPECT_NEAR(d.p1, truth.p1, 1e-8 * std::abs(truth.p1));
+  EXPECT_NEAR(d.p2, truth.p2, 1e-8 * std::abs(truth.p2));
+}
+
+TEST(DistortionInitTest, OnlyTheEstimatedCoefficientsEnter) {
+  Camera camera = testing::default_synthetic_camera();
+  camera.mutable_params()[kK2] = camera.mutable_params()[kK3] = 0.0;
+  camera.mutable_params()[kP1] = camera.mutable_params()[kP2] = 0.0;
+  testing::SyntheticOptions options;
+  options.num_views = 5;
+  const auto scene = testing::make_scene(camera, options);
+  std::vector<DistortionInitView> views;
+  for (size_t v = 0; v < scene.views.size(); ++v) {
+    views.push_back({&scene.views[v].board_points, &scene.views[v].image_points,
+                     scene.T_cam_board[v]});
+  }
+  Distortion d;
+  ASSERT_TRUE(distortion_linear(camera.K(), views, {true, false, false, false, false}, &d));
+  EXPECT_NEAR(d.k1, camera.params()[kK1], 1e-10);
+  EXPECT_EQ(d.k2, 0.0);
+  EXPECT_EQ(d.k3, 0.0);
+  EXPECT_EQ(d.p1, 0.0);
+  EXPECT_EQ(d.p2, 0.0);
+  // Nothing estimated: zeros, success.
+  ASSERT_TRUE(distortion_linear(camera.K(), views, {false, false, false, false, false}, &d));
+  EXPECT_EQ(d.k1, 0.0);
+  // No points: rank-deficient, false.
+  EXPECT_FALSE(distortion_linear(camera.K(), {}, {true, false, false, false, false}, &d));
+}
+
+}  // namespace
+}  // namespace camcalib
