@@ -83,12 +83,17 @@ TEST(OpenCvAgreementTest, SyntheticNoisyViews) {
   ASSERT_TRUE(ours.ok()) << ours.message;
   const OpenCvCalibration theirs = opencv_calibrate(views, cv::Size(1280, 960));
   expect_agreement(ours, theirs, 1e-6);
-  // The standard deviations agree too (OpenCV uses the same sigma^2 = SSR / (2N - p)).
+  // The standard deviations agree up to one known factor: OpenCV 4.6 estimates
+  // sigma^2 = SSR / (N_points - p), counting points where each gives two residuals;
+  // camcalib uses SSR / (2 N_points - p) (docs/method.md), which statistics_test
+  // confirms against the empirical spread. So OpenCV's are larger by this factor:
+  const double N = ours.num_points, p = ours.num_free_parameters;
+  const double factor = std::sqrt((2 * N - p) / (N - p));
   const int cv_index[9] = {0, 1, 2, 3, 4, 5, 8, 6, 7};  // fx fy cx cy k1 k2 k3 p1 p2
   const int ours_index[9] = {kFx, kFy, kCx, kCy, kK1, kK2, kK3, kP1, kP2};
   for (int i = 0; i < 9; ++i) {
     const double cv_sd = theirs.std_dev_intrinsics.at<double>(cv_index[i]);
-    EXPECT_NEAR(ours.std_dev[ours_index[i]], cv_sd, 1e-3 * cv_sd)
+    EXPECT_NEAR(ours.std_dev[ours_index[i]] * factor, cv_sd, 1e-4 * cv_sd)
         << camera_param_names()[ours_index[i]];
   }
 }
