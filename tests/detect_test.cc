@@ -1,6 +1,7 @@
 // Tests of camcalib/io/detect.h on OpenCV's left*.jpg sample (unpacked into
 // third_party/opencv-samples by scripts/install_deps.sh; missing images are a failure,
 // not a skip) and on small hostile directories written into a temporary directory.
+// The suite is called `detect` (lower case) so that `ctest -R detect` selects it.
 #include "camcalib/io/detect.h"
 
 #include <atomic>
@@ -90,7 +91,7 @@ DetectOptions classic_options() {
   return options;
 }
 
-TEST(DetectTest, FindsEveryBoardOfTheOpenCvSample) {
+TEST(detect, FindsEveryBoardOfTheOpenCvSample) {
   ASSERT_TRUE(samples_present());
   const DetectDirResult found =
       detect_corners_in_dir(kSamplesDir, kPattern, 25.0, classic_options());
@@ -121,7 +122,7 @@ TEST(DetectTest, FindsEveryBoardOfTheOpenCvSample) {
   }
 }
 
-TEST(DetectTest, AgreesWithTheCommittedCornerFiles) {
+TEST(detect, AgreesWithTheCommittedCornerFiles) {
   ASSERT_TRUE(samples_present());
   const DetectDirResult found =
       detect_corners_in_dir(kSamplesDir, kPattern, 1.0, classic_options());
@@ -144,7 +145,7 @@ TEST(DetectTest, AgreesWithTheCommittedCornerFiles) {
   }
 }
 
-TEST(DetectTest, SectorBasedDetectorIsNumberedLikeTheClassicOne) {
+TEST(detect, SectorBasedDetectorIsNumberedLikeTheClassicOne) {
   ASSERT_TRUE(samples_present());
   DetectOptions sb;
   sb.detector = ChessboardDetector::kSectorBased;
@@ -164,7 +165,7 @@ TEST(DetectTest, SectorBasedDetectorIsNumberedLikeTheClassicOne) {
   }
 }
 
-TEST(DetectTest, AutoFallsBackToTheClassicDetector) {
+TEST(detect, AutoFallsBackToTheClassicDetector) {
   ASSERT_TRUE(samples_present());
   // The SB detector finds no board in left05.jpg; kAuto must still find it.
   DetectedCorners corners;
@@ -174,7 +175,7 @@ TEST(DetectTest, AutoFallsBackToTheClassicDetector) {
 }
 
 // Turning the image must not change which physical corner is (0, 0).
-TEST(DetectTest, OriginIsTheSamePhysicalCornerInTurnedImages) {
+TEST(detect, OriginIsTheSamePhysicalCornerInTurnedImages) {
   ASSERT_TRUE(samples_present());
   // left03: the SB detector finds its board at every turn (not so for all samples).
   const cv::Mat gray = read_gray("left03");
@@ -208,7 +209,7 @@ TEST(DetectTest, OriginIsTheSamePhysicalCornerInTurnedImages) {
   }
 }
 
-TEST(DetectTest, UnreadableAndBoardlessImagesAreReportedAndSkipped) {
+TEST(detect, UnreadableAndBoardlessImagesAreReportedAndSkipped) {
   ASSERT_TRUE(samples_present());
   TempDir dir("mixed");
   copy_sample("left01", dir, "img2.jpg");
@@ -246,7 +247,7 @@ TEST(DetectTest, UnreadableAndBoardlessImagesAreReportedAndSkipped) {
   EXPECT_THAT(found.notes[0], HasSubstr("notes.md"));
 }
 
-TEST(DetectTest, MismatchedImageSizesAreAnInputError) {
+TEST(detect, MismatchedImageSizesAreAnInputError) {
   ASSERT_TRUE(samples_present());
   TempDir dir("sizes");
   copy_sample("left01", dir, "a1.jpg");
@@ -263,7 +264,7 @@ TEST(DetectTest, MismatchedImageSizesAreAnInputError) {
   EXPECT_TRUE(found.corners.empty());
 }
 
-TEST(DetectTest, DirectoriesWithNothingToUseAreErrors) {
+TEST(detect, DirectoriesWithNothingToUseAreErrors) {
   {
     TempDir dir("empty");
     const DetectDirResult found = detect_corners_in_dir(dir.str(), kPattern);
@@ -300,7 +301,7 @@ TEST(DetectTest, DirectoriesWithNothingToUseAreErrors) {
   }
 }
 
-TEST(DetectTest, OutputDoesNotDependOnThreadsAndProgressRunsOnTheCaller) {
+TEST(detect, OutputDoesNotDependOnThreadsAndProgressRunsOnTheCaller) {
   ASSERT_TRUE(samples_present());
   DetectOptions one = classic_options();
   one.num_threads = 1;
@@ -332,7 +333,7 @@ TEST(DetectTest, OutputDoesNotDependOnThreadsAndProgressRunsOnTheCaller) {
   for (std::size_t i = 0; i < done.size(); ++i) EXPECT_EQ(done[i], static_cast<int>(i + 1));
 }
 
-TEST(DetectTest, BadImagesNeverCrash) {
+TEST(detect, BadImagesNeverCrash) {
   DetectedCorners corners;
   corners.name = "kept";
   EXPECT_FALSE(detect_chessboard(cv::Mat(), kPattern, &corners));
@@ -347,7 +348,7 @@ TEST(DetectTest, BadImagesNeverCrash) {
   EXPECT_TRUE(corners.pixels.empty());
 }
 
-TEST(DetectTest, ColourAndSixteenBitImagesAreConverted) {
+TEST(detect, ColourAndSixteenBitImagesAreConverted) {
   ASSERT_TRUE(samples_present());
   const cv::Mat colour = cv::imread(sample_path("left03"), cv::IMREAD_COLOR);
   cv::Mat gray, gray16;
@@ -361,7 +362,7 @@ TEST(DetectTest, ColourAndSixteenBitImagesAreConverted) {
   EXPECT_EQ(from_16.pixels, from_gray.pixels);
 }
 
-TEST(DetectTest, CornerFilesReadBackExactly) {
+TEST(detect, CornerFilesReadBackExactly) {
   ASSERT_TRUE(samples_present());
   DetectedCorners corners;
   ASSERT_TRUE(detect_chessboard(read_gray("left04"), kPattern, &corners, classic_options()));
@@ -386,7 +387,7 @@ TEST(DetectTest, CornerFilesReadBackExactly) {
   EXPECT_FALSE(fs::exists(dir.file("clash/left04.txt")));
 }
 
-TEST(DetectTest, NamesAndConversions) {
+TEST(detect, NamesAndConversions) {
   EXPECT_EQ(corner_file_name("left01.jpg"), "left01.txt");
   EXPECT_EQ(corner_file_name("a.b.PNG"), "a.b.txt");
   EXPECT_STREQ(detector_name(ChessboardDetector::kAuto), "auto");

@@ -1,0 +1,480 @@
+// Chessboard detection with OpenCV; see camcalib/io/detect.h for the conventions.
+#include "camcalib/io/detect.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cctype>
+#include <cmath>
+#include <condition_variable>
+#include <cstddef>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <system_error>
+#include <thread>
+#include <utility>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace camcalib {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Brighter-minus-darker mean grey level below which the two square colours are taken to
+// be indistinguishable (glare, a washed-out print) and the origin is left alone.
+constexpr double kMinSquareContrast = 10.0;
+
+// Flags of the sector-based detector: without EXHAUSTIVE it misses two of OpenCV's own
+// left*.jpg samples; ACCURACY refines the corners (it needs no cornerSubPix after it).
+constexpr int kSectorBasedFlags = cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY;
+// OpenCV's calibration sample, minus FAST_CHECK, which rejects some blurred boards.
+constexpr int kClassicFlags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE;
+
+std::string pattern_text(cv::Size pattern) {
+  return std::to_string(pattern.width) + " x " + std::to_string(pattern.height);
+}
+
+// 8-bit grey view of `image` (no copy when it already is one). False if unsupported.
+bool to_gray8(const cv::Mat& image, cv::Mat* gray) {
+  if (image.empty() || image.dims != 2) return false;
+  cv::Mat depth8;
+  switch (image.depth()) {
+    case CV_8U: depth8 = image; break;
+    case CV_16U: image.convertTo(depth8, CV_8U, 1.0 / 256.0); break;
+    default: return false;
+  }
+  switch (depth8.channels()) {
+    case 1: *gray = depth8; return true;
+    case 3: cv::cvtColor(depth8, *gray, cv::COLOR_BGR2GRAY); return true;
+    case 4: cv::cvtColor(depth8, *gray, cv::COLOR_BGRA2GRAY); return true;
+    default: return false;
+  }
+}
+
+// Mean grey level of a 3 x 3 patch around `p` (clamped to the image).
+double sample_gray(const cv::Mat& gray, const Eigen::Vector2d& p) {
+  const int u0 = static_cast<int>(std::lround(p.x()));
+  const int v0 = static_cast<int>(std::lround(p.y()));
+  double sum = 0.0;
+  for (int dv = -1; dv <= 1; ++dv) {
+    for (int du = -1; du <= 1; ++du) {
+      const int u = std::clamp(u0 + du, 0, gray.cols - 1);
+      const int v = std::clamp(v0 + dv, 0, gray.rows - 1);
+      sum += gray.at<unsigned char>(v, u);
+    }
+  }
+  return sum / 9.0;
+}
+
+void reverse_rows(DetectedCorners* c) {
+  for (int r = 0; r < c->rows / 2; ++r) {
+    std::swap_ranges(c->pixels.begin() + r * c->cols, c->pixels.begin() + (r + 1) * c->cols,
+                     c->pixels.begin() + (c->rows - 1 - r) * c->cols);
+  }
+}
+
+// Renumbers the grid to the canonical orientation of detect.h: handedness first (columns
+// clockwise from rows as displayed, which is what a board seen from its printed side
+// gives), then the origin by the colour of square (0, 0), the only thing that tells a
+// board from itself turned by 180 degrees.
+void normalise_orientation(const cv::Mat& gray, DetectedCorners* c) {
+  const auto at = [c](int row, int col) { return c->pixels[row * c->cols + col]; };
+  const Eigen::Vector2d along_row = at(0, c->cols - 1) - at(0, 0);
+  const Eigen::Vector2d along_col = at(c->rows - 1, 0) - at(0, 0);
+  if (along_row.x() * along_col.y() - along_row.y() * along_col.x() < 0.0) {
+    reverse_rows(c);
+    c->reoriented = true;
+  }
+  c->origin_fixed = false;
+  // With rows + cols even, the 180-degree turn maps square (0, 0) to one of the same
+  // colour: the colours cannot tell the two numberings apart.
+  if ((c->rows + c->cols) % 2 == 0) return;
+  double sum[2] = {0.0, 0.0};
+  int count[2] = {0, 0};
+  for (int r = 0; r + 1 < c->rows; ++r) {
+    for (int k = 0; k + 1 < c->cols; ++k) {
+      const Eigen::Vector2d centre = 0.25 * (at(r, k) + at(r, k + 1) + at(r + 1, k) + at(r + 1, k + 1));
+      const int parity = (r + k) % 2;
+      sum[parity] += sample_gray(gray, centre);
+      ++count[parity];
+    }
+  }
+  const double even = sum[0] / count[0];
+  const double odd = sum[1] / count[1];
+  if (std::abs(even - odd) < kMinSquareContrast) return;
+  c->origin_fixed = true;
+  if (even > odd) {  // square (0, 0) is light: turn the numbering by 180 degrees
+    std::reverse(c->pixels.begin(), c->pixels.end());
+    c->reoriented = true;
+  }
+}
+
+bool is_image_name(const std::string& name) {
+  const std::string ext = fs::path(name).extension().string();
+  std::string lower;
+  for (char ch : ext) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  static const char* const kExtensions[] = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff",
+                                            ".pgm", ".ppm",  ".pbm", ".pnm", ".webp", ".jp2"};
+  for (const char* e : kExtensions) {
+    if (lower == e) return true;
+  }
+  return false;
+}
+
+// What happened to one image of a directory.
+struct ImageOutcome {
+  enum State { kUnreadable, kNoBoard, kFound } state = kUnreadable;
+  int width = 0;
+  int height = 0;
+  DetectedCorners corners;
+};
+
+ImageOutcome process_image(const std::string& path, const std::string& name, cv::Size pattern,
+                           const DetectOptions& options) {
+  ImageOutcome outcome;
+  cv::Mat gray;
+  try {
+    // Calibration is of the sensor's pixel grid: an EXIF rotation would turn some views
+    // into portrait ones of another size.
+    gray = cv::imread(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION);
+  } catch (const std::exception&) {  // cv::Exception is one; decoders may throw on junk
+    gray.release();
+  }
+  if (gray.empty()) return outcome;
+  outcome.width = gray.cols;
+  outcome.height = gray.rows;
+  outcome.state = ImageOutcome::kNoBoard;
+  if (detect_chessboard(gray, pattern, &outcome.corners, options)) {
+    outcome.corners.name = name;
+    outcome.state = ImageOutcome::kFound;
+  }
+  return outcome;
+}
+
+// Runs process_image() over all images on up to `num_threads` threads. Results land in
+// their own slot, so the output order never depends on scheduling; `progress` runs on
+// this thread as images finish.
+std::vector<ImageOutcome> process_all(const std::vector<std::string>& paths,
+                                      const std::vector<std::string>& names, cv::Size pattern,
+                                      const DetectOptions& options,
+                                      std::chrono::steady_clock::time_point start) {
+  const std::size_t n = paths.size();
+  std::vector<ImageOutcome> outcomes(n);
+  const auto report = [&](std::size_t index, int done) {
+    if (!options.progress) return;
+    DetectProgress p;
+    p.done = done;
+    p.total = static_cast<int>(n);
+    p.name = names[index];
+    p.found = outcomes[index].state == ImageOutcome::kFound;
+    p.elapsed_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    p.eta_seconds = p.elapsed_seconds / done * static_cast<double>(p.total - done);
+    options.progress(p);
+  };
+
+  unsigned wanted = options.num_threads > 0 ? static_cast<unsigned>(options.num_threads)
+                                            : std::thread::hardware_concurrency();
+  wanted = std::max(1u, std::min<unsigned>(wanted, static_cast<unsigned>(n)));
+
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> cancelled{false};
+  std::mutex mutex;
+  std::condition_variable finished_cv;
+  std::deque<std::size_t> finished;
+  const auto work = [&] {
+    for (;;) {
+      if (cancelled.load()) return;
+      const std::size_t i = next.fetch_add(1);
+      if (i >= n) return;
+      outcomes[i] = process_image(paths[i], names[i], pattern, options);
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        finished.push_back(i);
+      }
+      finished_cv.notify_one();
+    }
+  };
+
+  std::vector<std::thread> threads;
+  if (wanted > 1) {
+    try {
+      for (unsigned t = 0; t < wanted; ++t) threads.emplace_back(work);
+    } catch (const std::system_error&) {
+      // Fewer threads than asked for (resource limits): the ones we have do all the work;
+      // with none, the loop below does it on this thread.
+    }
+  }
+  if (threads.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      outcomes[i] = process_image(paths[i], names[i], pattern, options);
+      report(i, static_cast<int>(i + 1));
+    }
+    return outcomes;
+  }
+
+  std::exception_ptr callback_error;
+  for (std::size_t done = 0; done < n; ++done) {
+    std::size_t index;
+    {
+      std::unique_lock<std::mutex> lock(mutex);
+      finished_cv.wait(lock, [&] { return !finished.empty(); });
+      index = finished.front();
+      finished.pop_front();
+    }
+    try {
+      report(index, static_cast<int>(done + 1));
+    } catch (...) {
+      // The callback's own exception: stop the workers before letting it go on.
+      callback_error = std::current_exception();
+      cancelled.store(true);
+      break;
+    }
+  }
+  for (std::thread& t : threads) t.join();
+  if (callback_error) std::rethrow_exception(callback_error);
+  return outcomes;
+}
+
+}  // namespace
+
+const char* detector_name(ChessboardDetector detector) {
+  switch (detector) {
+    case ChessboardDetector::kAuto: return "auto";
+    case ChessboardDetector::kSectorBased: return "sb";
+    case ChessboardDetector::kClassic: return "classic";
+  }
+  return "unknown";
+}
+
+View to_view(const DetectedCorners& corners, double square) {
+  View view;
+  view.name = corners.name;
+  view.board_points.reserve(corners.pixels.size());
+  view.image_points.reserve(corners.pixels.size());
+  for (int row = 0; row < corners.rows; ++row) {
+    for (int col = 0; col < corners.cols; ++col) {
+      const std::size_t i = static_cast<std::size_t>(row) * corners.cols + col;
+      if (i >= corners.pixels.size()) return view;
+      view.board_points.emplace_back(col * square, row * square);
+      view.image_points.push_back(corners.pixels[i]);
+    }
+  }
+  return view;
+}
+
+std::vector<GridCorner> to_grid_corners(const DetectedCorners& corners) {
+  std::vector<GridCorner> grid;
+  grid.reserve(corners.pixels.size());
+  for (int row = 0; row < corners.rows; ++row) {
+    for (int col = 0; col < corners.cols; ++col) {
+      const std::size_t i = static_cast<std::size_t>(row) * corners.cols + col;
+      if (i >= corners.pixels.size()) return grid;
+      grid.push_back(GridCorner{row, col, corners.pixels[i]});
+    }
+  }
+  return grid;
+}
+
+bool detect_chessboard(const cv::Mat& image, cv::Size pattern, DetectedCorners* out,
+                       const DetectOptions& options) {
+  // OpenCV asserts on patterns below 3 x 3; refuse them here instead.
+  if (out == nullptr || pattern.width < 3 || pattern.height < 3) return false;
+  try {
+    cv::Mat gray;
+    if (!to_gray8(image, &gray)) return false;
+    const std::size_t expected = static_cast<std::size_t>(pattern.width) * pattern.height;
+
+    std::vector<cv::Point2f> points;
+    bool found = false;
+    ChessboardDetector used = ChessboardDetector::kSectorBased;
+    if (options.detector != ChessboardDetector::kClassic) {
+      found = cv::findChessboardCornersSB(gray, pattern, points, kSectorBasedFlags);
+    }
+    if (!found && options.detector != ChessboardDetector::kSectorBased) {
+      used = ChessboardDetector::kClassic;
+      points.clear();
+      found = cv::findChessboardCorners(gray, pattern, points, kClassicFlags);
+      const int w = options.subpix_half_window;
+      // cornerSubPix needs the window inside the image; a smaller image keeps the
+      // detector's own (pixel-accurate) corners rather than failing.
+      if (found && w > 0 && gray.cols >= 2 * w + 5 && gray.rows >= 2 * w + 5) {
+        cv::cornerSubPix(gray, points, cv::Size(w, w), cv::Size(-1, -1),
+                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                                          options.subpix_max_iterations,
+                                          options.subpix_epsilon));
+      }
+    }
+    if (!found || points.size() != expected) return false;
+
+    DetectedCorners result;
+    result.rows = pattern.height;
+    result.cols = pattern.width;
+    result.detector = used;
+    result.pixels.reserve(expected);
+    for (const cv::Point2f& p : points) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y)) return false;
+      result.pixels.emplace_back(p.x, p.y);
+    }
+    if (options.normalise_orientation) normalise_orientation(gray, &result);
+    result.name = std::move(out->name);
+    *out = std::move(result);
+    return true;
+  } catch (const std::exception&) {
+    // cv::Exception from a malformed image or options; an allocation failure.
+    return false;
+  }
+}
+
+DetectDirResult detect_corners_in_dir(const std::string& dir, cv::Size pattern, double square,
+                                      const DetectOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  DetectDirResult result;
+  const auto finish = [&]() -> DetectDirResult {
+    if (!result.errors.empty()) {
+      result.views.clear();
+      result.corners.clear();
+      result.files.clear();
+    }
+    result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return std::move(result);
+  };
+
+  if (pattern.width < 3 || pattern.height < 3) {
+    result.errors.push_back({dir, 0, "the pattern " + pattern_text(pattern) +
+                                         " is too small: a chessboard needs at least 3 x 3 "
+                                         "inner corners"});
+    return finish();
+  }
+  if (!std::isfinite(square) || square <= 0.0) {
+    result.errors.push_back({dir, 0, "the square size must be a positive number"});
+    return finish();
+  }
+
+  // List the directory; filesystem errors come back as codes, never exceptions.
+  std::vector<std::string> names;
+  std::error_code ec;
+  fs::directory_iterator it(dir, ec);
+  if (ec) {
+    result.errors.push_back({dir, 0, "cannot read the directory: " + ec.message()});
+    return finish();
+  }
+  for (const fs::directory_iterator end; it != end; it.increment(ec)) {
+    if (ec) break;
+    std::error_code status_ec;
+    if (!it->is_regular_file(status_ec)) continue;  // subdirectories, sockets, dangling links
+    const std::string name = it->path().filename().string();
+    if (is_image_name(name)) {
+      names.push_back(name);
+    } else {
+      result.notes.push_back(name + ": not an image file by its extension; not read");
+    }
+  }
+  if (ec) {
+    result.errors.push_back({dir, 0, "cannot read the directory: " + ec.message()});
+    return finish();
+  }
+  std::sort(names.begin(), names.end(), natural_less);
+  std::sort(result.notes.begin(), result.notes.end(), natural_less);
+  if (names.empty()) {
+    result.errors.push_back({dir, 0, "no image files (.jpg, .png, .bmp, .tif, .pgm, ...)"});
+    return finish();
+  }
+  result.num_images = static_cast<int>(names.size());
+
+  std::vector<std::string> paths;
+  paths.reserve(names.size());
+  for (const std::string& name : names) paths.push_back((fs::path(dir) / name).string());
+
+  std::vector<ImageOutcome> outcomes = process_all(paths, names, pattern, options, start);
+
+  // Everything below walks the images in natural order, so messages are deterministic.
+  int readable = 0;
+  std::string first_readable;
+  for (std::size_t i = 0; i < outcomes.size(); ++i) {
+    ImageOutcome& o = outcomes[i];
+    if (o.state == ImageOutcome::kUnreadable) {
+      result.warnings.push_back(
+          {paths[i], 0, "cannot read the image (not an image, or damaged); skipped"});
+      continue;
+    }
+    ++readable;
+    if (readable == 1) {
+      first_readable = names[i];
+      result.image_width = o.width;
+      result.image_height = o.height;
+    } else if (o.width != result.image_width || o.height != result.image_height) {
+      result.errors.push_back(
+          {paths[i], 0,
+           "the image is " + std::to_string(o.width) + " x " + std::to_string(o.height) +
+               " pixels but " + first_readable + " is " + std::to_string(result.image_width) +
+               " x " + std::to_string(result.image_height) +
+               ": all images must come from one camera at one resolution"});
+      continue;
+    }
+    if (o.state == ImageOutcome::kNoBoard) {
+      result.warnings.push_back({paths[i], 0,
+                                 "no complete chessboard of " + pattern_text(pattern) +
+                                     " inner corners found; skipped"});
+      continue;
+    }
+    result.views.push_back(to_view(o.corners, square));
+    result.corners.push_back(std::move(o.corners));
+    result.files.push_back(paths[i]);
+  }
+  if (readable == 0) {
+    result.errors.push_back({dir, 0,
+                             "none of the " + std::to_string(names.size()) +
+                                 " image files can be read"});
+    result.image_width = result.image_height = 0;
+  } else if (result.errors.empty() && result.views.empty()) {
+    result.errors.push_back(
+        {dir, 0,
+         "no image holds a complete chessboard of " + pattern_text(pattern) +
+             " inner corners (cols x rows); the pattern counts inner corners, one fewer "
+             "than the squares along each side"});
+  }
+  return finish();
+}
+
+std::string corner_file_name(const std::string& image_name) {
+  return fs::path(image_name).stem().string() + ".txt";
+}
+
+std::vector<IoError> write_corner_files(const std::string& out_dir,
+                                        const std::vector<DetectedCorners>& corners) {
+  std::vector<IoError> errors;
+  std::map<std::string, std::string> image_of_file;
+  for (const DetectedCorners& c : corners) {
+    const std::string file = corner_file_name(c.name);
+    const auto [it, inserted] = image_of_file.emplace(file, c.name);
+    if (!inserted) {
+      errors.push_back({(fs::path(out_dir) / file).string(), 0,
+                        "both " + it->second + " and " + c.name +
+                            " would be written here; rename one of the images"});
+    }
+  }
+  if (!errors.empty()) return errors;
+
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) {
+    errors.push_back({out_dir, 0, "cannot create the directory: " + ec.message()});
+    return errors;
+  }
+  for (const DetectedCorners& c : corners) {
+    const std::string path = (fs::path(out_dir) / corner_file_name(c.name)).string();
+    IoStatus status = write_grid_corner_file(path, c.rows, c.cols, to_grid_corners(c));
+    if (!status.ok()) errors.push_back(*status.error);
+  }
+  return errors;
+}
+
+}  // namespace camcalib
