@@ -1,0 +1,406 @@
+// calib_bench: times camcalib::calibrate (initialisation, refinement, standard
+// deviations, residuals) and cv::calibrateCamera on identical synthetic observations of an
+// 8x11 board, and prints one Markdown table (bench/README.md).
+//
+// Every measurement runs in its own forked child: the child makes the scene (same seed,
+// so the same observations for both libraries), calibrates, and sends its numbers back
+// through a pipe; the parent reads the child's peak resident memory from wait4(), so
+// that one size's memory does not pollute the next one's.
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cfloat>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "camcalib/calibrate.h"
+#include "support/synthetic.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct BenchOptions {
+  std::vector<int> sizes = {20, 100, 300, 1000, 3000, 10000};
+  int max_opencv_views = 300;
+  bool opencv_default = true;  // Also run OpenCV with its default TermCriteria.
+  int threads = 0;             // camcalib's num_threads; 0 = all hardware threads.
+  int repeat = 3;              // Best of; OpenCV repeats only below 100 views.
+  unsigned seed = 6;
+  double noise_px = 0.3;
+  bool fork_children = true;
+};
+
+enum class Solver { kCamcalib, kOpenCvTight, kOpenCvDefault };
+
+const char* solver_name(Solver solver) {
+  switch (solver) {
+    case Solver::kCamcalib: return "camcalib";
+    case Solver::kOpenCvTight: return "OpenCV (tight criteria)";
+    case Solver::kOpenCvDefault: return "OpenCV (default criteria)";
+  }
+  return "?";
+}
+
+// What a child sends back: plain old data, written to the pipe in one piece.
+struct Measurement {
+  bool ran = false;
+  bool ok = false;
+  int views = 0;          // Views make_scene produced.
+  int corners = 0;
+  double seconds = 0.0;   // Best of the repeats.
+  double scene_seconds = 0.0;
+  double rms_px = 0.0;
+  int iterations = 0;
+  double params[9] = {};  // fx fy cx cy k1 k2 k3 p1 p2.
+  long peak_rss_kb = 0;   // Filled in by the parent.
+  char message[240] = {};
+};
+
+// Float-rounded observations: OpenCV takes float points, so both get the same values.
+std::vector<camcalib::View> make_views(const BenchOptions& options, int num_views) {
+  camcalib::testing::SyntheticOptions so;
+  so.num_views = num_views;
+  so.rows = 8;
+  so.cols = 11;
+  so.noise_px = options.noise_px;
+  so.seed = options.seed;
+  camcalib::testing::SyntheticScene scene =
+      camcalib::testing::make_scene(camcalib::testing::default_synthetic_camera(), so);
+  std::vector<camcalib::View> views = std::move(scene.views);
+  for (auto& view : views) {
+    for (auto& p : view.board_points) p = p.cast<float>().cast<double>();
+    for (auto& p : view.image_points) p = p.cast<float>().cast<double>();
+  }
+  return views;
+}
+
+void set_message(Measurement* m, const std::string& text) {
+  std::snprintf(m->message, sizeof(m->message), "%s", text.c_str());
+}
+
+Measurement run_camcalib(const BenchOptions& options, const std::vector<camcalib::View>& views) {
+  Measurement m;
+  camcalib::CalibrationOptions co;
+  co.image_width = 1280;
+  co.image_height = 960;
+  co.num_threads = options.threads;
+  m.seconds = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < std::max(1, options.repeat); ++r) {
+    const auto start = Clock::now();
+    const camcalib::CalibrationResult result = camcalib::calibrate(views, co);
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    m.seconds = std::min(m.seconds, seconds);
+    m.ok = result.ok();
+    m.rms_px = result.rms_px;
+    m.iterations = result.iterations;
+    const camcalib::CameraParams& p = result.camera.params();
+    const int index[9] = {camcalib::kFx, camcalib::kFy, camcalib::kCx, camcalib::kCy,
+                          camcalib::kK1, camcalib::kK2, camcalib::kK3, camcalib::kP1,
+                          camcalib::kP2};
+    for (int i = 0; i < 9; ++i) m.params[i] = p[index[i]];
+    if (!m.ok) {
+      set_message(&m, result.message);
+      break;
+    }
+  }
+  return m;
+}
+
+Measurement run_opencv(const BenchOptions& options, const std::vector<camcalib::View>& views,
+                       bool tight) {
+  Measurement m;
+  std::vector<std::vector<cv::Point3f>> object(views.size());
+  std::vector<std::vector<cv::Point2f>> image(views.size());
+  for (size_t v = 0; v < views.size(); ++v) {
+    for (size_t k = 0; k < views[v].board_points.size(); ++k) {
+      object[v].emplace_back(static_cast<float>(views[v].board_points[k].x()),
+                             static_cast<float>(views[v].board_points[k].y()), 0.0f);
+      image[v].emplace_back(static_cast<float>(views[v].image_points[k].x()),
+                            static_cast<float>(views[v].image_points[k].y()));
+    }
+  }
+  // Default flags (0). The default criteria are calibrateCamera's own
+  // (COUNT + EPS, 30, DBL_EPSILON); the tight ones let LM run to convergence.
+  const cv::TermCriteria criteria =
+      tight ? cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 1000, DBL_EPSILON)
+            : cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, DBL_EPSILON);
+  const int repeat = views.size() < 100 ? std::max(1, options.repeat) : 1;
+  m.seconds = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < repeat; ++r) {
+    cv::Mat K, dist;
+    std::vector<cv::Mat> rvecs, tvecs;
+    const auto start = Clock::now();
+    try {
+      m.rms_px = cv::calibrateCamera(object, image, cv::Size(1280, 960), K, dist, rvecs, tvecs,
+                                     0, criteria);
+    } catch (const cv::Exception& e) {
+      set_message(&m, e.what());
+      return m;
+    }
+    m.seconds = std::min(m.seconds, std::chrono::duration<double>(Clock::now() - start).count());
+    const double p[9] = {K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2),
+                         K.at<double>(1, 2), dist.at<double>(0), dist.at<double>(1),
+                         dist.at<double>(4), dist.at<double>(2), dist.at<double>(3)};
+    std::copy(p, p + 9, m.params);
+    m.ok = std::isfinite(m.rms_px);
+  }
+  return m;
+}
+
+Measurement measure_here(const BenchOptions& options, int num_views, Solver solver) {
+  const auto scene_start = Clock::now();
+  const std::vector<camcalib::View> views = make_views(options, num_views);
+  const double scene_seconds =
+      std::chrono::duration<double>(Clock::now() - scene_start).count();
+  Measurement m = solver == Solver::kCamcalib
+                      ? run_camcalib(options, views)
+                      : run_opencv(options, views, solver == Solver::kOpenCvTight);
+  m.ran = true;
+  m.scene_seconds = scene_seconds;
+  m.views = static_cast<int>(views.size());
+  for (const auto& view : views) m.corners += static_cast<int>(view.board_points.size());
+  return m;
+}
+
+// Runs one measurement in a forked child and returns it with the child's peak RSS.
+Measurement measure(const BenchOptions& options, int num_views, Solver solver) {
+  if (!options.fork_children) {
+    Measurement m = measure_here(options, num_views, solver);
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    m.peak_rss_kb = usage.ru_maxrss;  // Of the whole process so far.
+    return m;
+  }
+  int fds[2];
+  if (pipe(fds) != 0) {
+    std::perror("pipe");
+    std::exit(1);
+  }
+  std::fflush(stdout);
+  std::fflush(stderr);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    std::perror("fork");
+    std::exit(1);
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    const Measurement m = measure_here(options, num_views, solver);
+    const char* bytes = reinterpret_cast<const char*>(&m);
+    size_t written = 0;
+    while (written < sizeof(m)) {
+      const ssize_t n = write(fds[1], bytes + written, sizeof(m) - written);
+      if (n <= 0) _exit(2);
+      written += static_cast<size_t>(n);
+    }
+    close(fds[1]);
+    _exit(0);
+  }
+  close(fds[1]);
+  Measurement m;
+  char* bytes = reinterpret_cast<char*>(&m);
+  size_t received = 0;
+  while (received < sizeof(m)) {
+    const ssize_t n = read(fds[0], bytes + received, sizeof(m) - received);
+    if (n <= 0) break;
+    received += static_cast<size_t>(n);
+  }
+  close(fds[0]);
+  int status = 0;
+  rusage usage{};
+  wait4(pid, &status, 0, &usage);
+  if (received != sizeof(m) || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    m = Measurement{};
+    m.ran = true;
+    set_message(&m, "the child process failed (status " + std::to_string(status) + ")");
+  }
+  m.peak_rss_kb = usage.ru_maxrss;  // Linux: kilobytes.
+  return m;
+}
+
+std::string fixed(double value, int decimals) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, value);
+  return buffer;
+}
+
+std::string seconds_text(double s) {
+  if (s < 0.01) return fixed(s * 1000.0, 2) + " ms";
+  if (s < 1.0) return fixed(s * 1000.0, 0) + " ms";
+  if (s < 100.0) return fixed(s, 2) + " s";
+  return fixed(s, 0) + " s";
+}
+
+std::string mb_text(long kb) { return fixed(static_cast<double>(kb) / 1024.0, 0); }
+
+std::string sci(double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.1e", value);
+  return buffer;
+}
+
+double max_relative_difference(const Measurement& a, const Measurement& b) {
+  double worst = 0.0;
+  for (int i = 0; i < 9; ++i) {
+    const double scale = std::max(std::abs(b.params[i]), 1e-12);
+    worst = std::max(worst, std::abs(a.params[i] - b.params[i]) / scale);
+  }
+  return worst;
+}
+
+std::vector<int> parse_sizes(const std::string& text) {
+  std::vector<int> sizes;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (item.empty()) continue;
+    const int n = std::atoi(item.c_str());
+    if (n < 3) {
+      std::fprintf(stderr, "calib_bench: bad size '%s' (need at least 3 views)\n", item.c_str());
+      std::exit(2);
+    }
+    sizes.push_back(n);
+  }
+  return sizes;
+}
+
+void usage() {
+  std::printf(
+      "Usage: calib_bench [options]\n"
+      "  --sizes LIST             view counts, default 20,100,300,1000,3000,10000\n"
+      "  --max-opencv-views N     run cv::calibrateCamera only up to N views (default 300;\n"
+      "                           0 = never)\n"
+      "  --no-opencv-default      skip the run with OpenCV's default 30-iteration criteria\n"
+      "  --quick                  sizes 20,100,1000, OpenCV up to 100 views, 1 repeat\n"
+      "  --threads N              camcalib's num_threads (default 0 = all cores)\n"
+      "  --repeat N               best of N runs (default 3; OpenCV only below 100 views)\n"
+      "  --seed S                 scene seed (default 6)\n"
+      "  --noise PX               pixel noise sigma (default 0.3)\n"
+      "  --no-fork                run in this process (for profilers); memory is cumulative\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  BenchOptions options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "calib_bench: %s needs a value\n", arg.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (arg == "--sizes") {
+      options.sizes = parse_sizes(value());
+    } else if (arg == "--max-opencv-views") {
+      options.max_opencv_views = std::atoi(value().c_str());
+    } else if (arg == "--no-opencv-default") {
+      options.opencv_default = false;
+    } else if (arg == "--quick") {
+      options.sizes = {20, 100, 1000};
+      options.max_opencv_views = 100;
+      options.repeat = 1;
+    } else if (arg == "--threads") {
+      options.threads = std::atoi(value().c_str());
+    } else if (arg == "--repeat") {
+      options.repeat = std::atoi(value().c_str());
+    } else if (arg == "--seed") {
+      options.seed = static_cast<unsigned>(std::strtoul(value().c_str(), nullptr, 10));
+    } else if (arg == "--noise") {
+      options.noise_px = std::atof(value().c_str());
+    } else if (arg == "--no-fork") {
+      options.fork_children = false;
+    } else if (arg == "--help" || arg == "-h") {
+      usage();
+      return 0;
+    } else {
+      std::fprintf(stderr, "calib_bench: unknown option %s\n", arg.c_str());
+      usage();
+      return 2;
+    }
+  }
+
+  struct Row {
+    int requested = 0;
+    Measurement ours, tight, loose;
+  };
+  std::vector<Row> rows;
+  bool all_ok = true;
+  for (const int n : options.sizes) {
+    Row row;
+    row.requested = n;
+    std::vector<Solver> solvers = {Solver::kCamcalib};
+    if (n <= options.max_opencv_views) {
+      solvers.push_back(Solver::kOpenCvTight);
+      if (options.opencv_default) solvers.push_back(Solver::kOpenCvDefault);
+    }
+    for (const Solver solver : solvers) {
+      std::fprintf(stderr, "%6d views: %s ...", n, solver_name(solver));
+      const Measurement m = measure(options, n, solver);
+      std::fprintf(stderr, " %s, RMS %.9f px, %ld MB peak (scene %.2f s)%s%s\n",
+                   seconds_text(m.seconds).c_str(), m.rms_px, m.peak_rss_kb / 1024,
+                   m.scene_seconds, m.ok ? "" : " FAILED: ", m.message);
+      if (!m.ok) all_ok = false;
+      if (m.views != n) {
+        std::fprintf(stderr, "  warning: make_scene produced %d of %d views\n", m.views, n);
+      }
+      (solver == Solver::kCamcalib ? row.ours
+                                   : solver == Solver::kOpenCvTight ? row.tight : row.loose) = m;
+    }
+    rows.push_back(row);
+  }
+
+  const bool any_loose = std::any_of(rows.begin(), rows.end(),
+                                     [](const Row& r) { return r.loose.ran; });
+  std::printf("\n| views | corners | camcalib | per view | OpenCV | speed-up | camcalib RMS px "
+              "| OpenCV RMS px | RMS diff px | max rel. param diff |%s camcalib peak MB | "
+              "OpenCV peak MB |\n",
+              any_loose ? " OpenCV, 30 it. | RMS px (30 it.) |" : "");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|%s---:|---:|\n",
+              any_loose ? "---:|---:|" : "");
+  for (const Row& r : rows) {
+    const Measurement& o = r.ours;
+    const bool cv = r.tight.ran && r.tight.ok;
+    std::printf("| %d | %d | %s | %s | %s | %s | %.9f | %s | %s | %s |", o.views, o.corners,
+                seconds_text(o.seconds).c_str(),
+                seconds_text(o.seconds / std::max(1, o.views)).c_str(),
+                cv ? seconds_text(r.tight.seconds).c_str() : "-",
+                cv ? (fixed(r.tight.seconds / o.seconds, 0) + "x").c_str() : "-", o.rms_px,
+                cv ? fixed(r.tight.rms_px, 9).c_str() : "-",
+                cv ? sci(std::abs(o.rms_px - r.tight.rms_px)).c_str() : "-",
+                cv ? sci(max_relative_difference(o, r.tight)).c_str() : "-");
+    if (any_loose) {
+      const bool lo = r.loose.ran && r.loose.ok;
+      std::printf(" %s | %s |", lo ? seconds_text(r.loose.seconds).c_str() : "-",
+                  lo ? fixed(r.loose.rms_px, 9).c_str() : "-");
+    }
+    std::printf(" %s | %s |\n", mb_text(o.peak_rss_kb).c_str(),
+                r.tight.ran ? mb_text(std::max(r.tight.peak_rss_kb, r.loose.peak_rss_kb)).c_str()
+                            : "-");
+  }
+  std::printf(
+      "\ncamcalib: calibrate() with default options (k1 k2 k3 p1 p2, zero skew), %s thread(s),"
+      " including initialisation, refinement, standard deviations and residuals; best of %d.\n"
+      "OpenCV %s: cv::calibrateCamera, flags 0, TermCriteria(COUNT+EPS, 1000, DBL_EPSILON);"
+      " \"30 it.\": its default TermCriteria(COUNT+EPS, 30, DBL_EPSILON). 8x11 board, noise"
+      " %.2f px, seed %u, float-rounded observations given to both. Peak MB: the child"
+      " process's peak RSS (scene included).\n",
+      options.threads > 0 ? std::to_string(options.threads).c_str() : "all", options.repeat,
+      CV_VERSION, options.noise_px, options.seed);
+  return all_ok ? 0 : 1;
+}
