@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
+#include <deque>
 #include <memory>
 #include <sstream>
 #include <thread>
@@ -55,6 +58,7 @@ struct UsableView {
   int index = 0;  // Into the input views.
   Eigen::Matrix3d H;
   SE3 T_cam_board;
+  std::vector<char> inlier;  // Per point of the view; all 1 until outliers are rejected.
 };
 
 // Basis of the directions in which the ten camera parameters may move (orthonormal
@@ -104,28 +108,160 @@ Eigen::MatrixXd free_parameter_basis(const CalibrationOptions& options, double a
 }
 
 // Sum of squared reprojection errors of one view; infinity if a point is behind the camera.
-double view_ssr(const CameraParams& params, const SE3& T_cam_board, const View& view,
+// Sum of squared reprojection errors over the inliers of one view (infinity if a
+// point is behind the camera); `residuals`, if given, receives every point's residual.
+double view_ssr(const CameraParams& params, const UsableView& usable, const View& view,
                 std::vector<Eigen::Vector2d>* residuals = nullptr) {
   double ssr = 0.0;
   if (residuals) residuals->resize(view.board_points.size());
   for (size_t i = 0; i < view.board_points.size(); ++i) {
     const Eigen::Vector2d& b = view.board_points[i];
     Eigen::Vector2d pixel;
-    if (!project_point(params, T_cam_board * Eigen::Vector3d(b.x(), b.y(), 0.0), &pixel)) {
+    if (!project_point(params, usable.T_cam_board * Eigen::Vector3d(b.x(), b.y(), 0.0),
+                       &pixel)) {
       return std::numeric_limits<double>::infinity();
     }
     const Eigen::Vector2d r = view.image_points[i] - pixel;
     if (residuals) (*residuals)[i] = r;
-    ssr += r.squaredNorm();
+    if (usable.inlier[i]) ssr += r.squaredNorm();
   }
   return ssr;
 }
 
+int count_inliers(const std::vector<UsableView>& usable) {
+  int n = 0;
+  for (const auto& u : usable) n += static_cast<int>(std::count(u.inlier.begin(), u.inlier.end(), 1));
+  return n;
+}
+
 double total_rms(const CameraParams& params, const std::vector<UsableView>& usable,
-                 const std::vector<View>& views, int num_points) {
+                 const std::vector<View>& views) {
   double ssr = 0.0;
-  for (const auto& u : usable) ssr += view_ssr(params, u.T_cam_board, views[u.index]);
-  return std::sqrt(ssr / std::max(1, num_points));
+  for (const auto& u : usable) ssr += view_ssr(params, u, views[u.index]);
+  return std::sqrt(ssr / std::max(1, count_inliers(usable)));
+}
+
+// Robust per-axis noise from the median residual norm of the inliers: for isotropic
+// Gaussian noise |r| is Rayleigh-distributed with median sigma sqrt(2 ln 2).
+double robust_sigma(const CameraParams& params, const std::vector<UsableView>& usable,
+                    const std::vector<View>& views) {
+  std::vector<double> norms;
+  std::vector<Eigen::Vector2d> residuals;
+  for (const auto& u : usable) {
+    view_ssr(params, u, views[u.index], &residuals);
+    for (size_t i = 0; i < residuals.size(); ++i) {
+      if (u.inlier[i]) norms.push_back(residuals[i].norm());
+    }
+  }
+  if (norms.empty()) return 0.0;
+  auto middle = norms.begin() + static_cast<std::ptrdiff_t>(norms.size() / 2);
+  std::nth_element(norms.begin(), middle, norms.end());
+  return *middle / std::sqrt(2.0 * std::log(2.0));
+}
+
+// The Ceres problem of the joint refinement, built once: one residual block per view
+// (ViewReprojectionCost), an SE(3) manifold per pose, the camera's free directions as a
+// linear subspace. Per-point weights change between solves: Huber weights for the
+// robust passes (iteratively reweighted least squares), 1 / 0 for inliers / outliers.
+class Refinement {
+ public:
+  Refinement(const std::vector<View>& views, const Eigen::MatrixXd& basis,
+             const CalibrationOptions& options, std::vector<UsableView>* usable,
+             CameraParams* params)
+      : usable_(usable), params_(params), problem_(problem_options()),
+        pose_blocks_(7 * usable->size()) {
+    for (size_t v = 0; v < usable->size(); ++v) {
+      const UsableView& u = (*usable)[v];
+      const View& view = views[u.index];
+      double* pose_block = &pose_blocks_[7 * v];
+      u.T_cam_board.to_parameters(pose_block);
+      costs_.emplace_back(view.board_points, view.image_points);
+      problem_.AddResidualBlock(&costs_.back(), nullptr, params->data(), pose_block);
+      problem_.SetManifold(pose_block, &se3_manifold_);
+    }
+    const int k = static_cast<int>(basis.cols());
+    if (k == 0) {
+      problem_.SetParameterBlockConstant(params->data());
+    } else if (k < kNumCameraParams) {
+      camera_manifold_ = std::make_unique<LinearSubspaceManifold>(basis);
+      problem_.SetManifold(params->data(), camera_manifold_.get());
+    }
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (size_t v = 0; v < usable->size(); ++v) {
+      ordering->AddElementToGroup(&pose_blocks_[7 * v], 0);
+    }
+    ordering->AddElementToGroup(params->data(), 1);
+    solver_options_.linear_solver_ordering = ordering;
+    solver_options_.minimizer_type = ceres::TRUST_REGION;
+    solver_options_.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    // The reduced camera system is 10 x 10 at most: dense.
+    solver_options_.linear_solver_type = ceres::DENSE_SCHUR;
+    solver_options_.max_num_iterations = options.max_iterations;
+    solver_options_.num_threads =
+        options.num_threads > 0 ? options.num_threads
+                                : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    solver_options_.logging_type = ceres::SILENT;
+    solver_options_.minimizer_progress_to_stdout = false;
+    tight_ = {options.function_tolerance, options.gradient_tolerance, options.parameter_tolerance};
+  }
+
+  // Weights of view v's points (sqrt of the IRLS weight).
+  std::vector<double>& sqrt_weights(size_t v) { return costs_[v].sqrt_weights(); }
+  // A view that no longer takes part: all weights 0 and its pose held.
+  void drop_view(size_t v) {
+    std::fill(costs_[v].sqrt_weights().begin(), costs_[v].sqrt_weights().end(), 0.0);
+    problem_.SetParameterBlockConstant(&pose_blocks_[7 * v]);
+  }
+
+  // `tight`: the caller's tolerances; otherwise loose ones, enough for the robust passes,
+  // which only have to tell outliers from inliers.
+  ceres::Solver::Summary solve(bool tight) {
+    solver_options_.function_tolerance = tight ? tight_[0] : 1e-8;
+    solver_options_.gradient_tolerance = tight ? tight_[1] : 1e-10;
+    solver_options_.parameter_tolerance = tight ? tight_[2] : 1e-8;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options_, &problem_, &summary);
+    if (std::getenv("CAMCALIB_DEBUG_SOLVER")) {
+      std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
+    }
+    for (size_t v = 0; v < usable_->size(); ++v) {
+      (*usable_)[v].T_cam_board = SE3::from_parameters(&pose_blocks_[7 * v]);
+    }
+    return summary;
+  }
+
+ private:
+  static ceres::Problem::Options problem_options() {
+    ceres::Problem::Options o;
+    o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    return o;
+  }
+
+  std::vector<UsableView>* usable_;
+  CameraParams* params_;
+  SE3Manifold se3_manifold_;
+  std::unique_ptr<LinearSubspaceManifold> camera_manifold_;
+  std::deque<ViewReprojectionCost> costs_;  // A deque never moves its elements.
+  ceres::Problem problem_;
+  std::vector<double> pose_blocks_;
+  ceres::Solver::Options solver_options_;
+  std::array<double, 3> tight_{};
+};
+
+// Huber weights for iteratively reweighted least squares: 1 inside `width` px,
+// width / |r| outside (Huber 1964); sqrt of them scales each point's residual.
+void set_huber_weights(const CameraParams& params, const std::vector<UsableView>& usable,
+                       const std::vector<View>& views, double width, Refinement* refinement) {
+  std::vector<Eigen::Vector2d> residuals;
+  for (size_t v = 0; v < usable.size(); ++v) {
+    view_ssr(params, usable[v], views[usable[v].index], &residuals);
+    std::vector<double>& w = refinement->sqrt_weights(v);
+    for (size_t i = 0; i < residuals.size(); ++i) {
+      const double norm = residuals[i].norm();
+      w[i] = std::isfinite(norm) && norm > width ? std::sqrt(width / norm) : 1.0;
+    }
+  }
 }
 
 // The covariance of the camera parameters with the poses eliminated (Schur complement
@@ -149,6 +285,7 @@ CovarianceResult camera_covariance(const CameraParams& params,
     Eigen::Matrix<double, 6, 6> H_pp = Eigen::Matrix<double, 6, 6>::Zero();
     H_pc.setZero();
     for (size_t i = 0; i < view.board_points.size(); ++i) {
+      if (!u.inlier[i]) continue;
       const Eigen::Vector2d& b = view.board_points[i];
       const Eigen::Vector3d p_cam = u.T_cam_board * Eigen::Vector3d(b.x(), b.y(), 0.0);
       Eigen::Vector2d pixel;
@@ -287,6 +424,7 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
         UsableView u;
         u.index = static_cast<int>(i);
         u.H = h.H;
+        u.inlier.assign(view.board_points.size(), 1);
         usable.push_back(u);
         homographies.push_back(h.H);
         homography_ssr += h.rms_px * h.rms_px * static_cast<double>(view.board_points.size());
@@ -355,7 +493,7 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
   if (options.initial_guess) {
     params.tail<5>() = options.initial_guess->params().tail<5>();
   }
-  result.stages.push_back({"closed form", total_rms(params, usable, views, result.num_points)});
+  result.stages.push_back({"closed form", total_rms(params, usable, views)});
 
   // --- Step 4: distortion, linear (from the closed form; a guess is kept as given) ---
   if (!options.initial_guess) {
@@ -372,82 +510,112 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
       CameraParams with_distortion = params;
       with_distortion.tail<5>() << d.k1, d.k2, d.k3, d.p1, d.p2;
       // Keep it only if it helps: with poor poses the linear fit can overshoot.
-      if (total_rms(with_distortion, usable, views, result.num_points) <=
+      if (total_rms(with_distortion, usable, views) <=
           result.stages.back().rms_px) {
         params = with_distortion;
       }
     }
   }
-  result.stages.push_back({"distortion", total_rms(params, usable, views, result.num_points)});
+  result.stages.push_back({"distortion", total_rms(params, usable, views)});
   result.initial_rms_px = result.stages.back().rms_px;
 
-  // --- Step 5: joint refinement ---
+  // --- Step 5: joint refinement, robust first when outliers are rejected ---
   const Eigen::MatrixXd basis = free_parameter_basis(options, aspect_ratio, &result.estimated);
   const int k = static_cast<int>(basis.cols());
-
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  SE3Manifold se3_manifold;
-  std::unique_ptr<LinearSubspaceManifold> camera_manifold;
-  std::vector<double> pose_blocks(7 * usable.size());
-  for (size_t v = 0; v < usable.size(); ++v) {
-    usable[v].T_cam_board.to_parameters(&pose_blocks[7 * v]);
-  }
-  double* camera_block = params.data();
-  for (size_t v = 0; v < usable.size(); ++v) {
-    const View& view = views[usable[v].index];
-    double* pose_block = &pose_blocks[7 * v];
-    for (size_t i = 0; i < view.board_points.size(); ++i) {
-      problem.AddResidualBlock(new ReprojectionCost(view.board_points[i], view.image_points[i]),
-                               nullptr, camera_block, pose_block);
+  // Corner detectors are never better than this; it keeps noise-free data from having
+  // every point rejected against a zero sigma.
+  constexpr double kMinRobustSigmaPx = 0.01;
+  Refinement refinement(views, basis, options, &usable, &params);
+  if (options.reject_outliers) {
+    // Robust passes (IRLS with Huber weights): the first scale comes from the initial
+    // residuals, which overstate the noise; each later one from the previous pass.
+    for (int pass = 0; pass < 3; ++pass) {
+      const double sigma = std::max(robust_sigma(params, usable, views), kMinRobustSigmaPx);
+      set_huber_weights(params, usable, views, options.huber_threshold * sigma, &refinement);
+      refinement.solve(false);
     }
-    problem.SetManifold(pose_block, &se3_manifold);
+    const double sigma = std::max(robust_sigma(params, usable, views), kMinRobustSigmaPx);
+    result.robust_sigma_px = sigma;
+    const double threshold = options.outlier_threshold * sigma;
+    std::vector<Eigen::Vector2d> residuals;
+    int dropped_outliers = 0;
+    std::vector<char> keep(usable.size(), 1);
+    for (size_t v = 0; v < usable.size(); ++v) {
+      UsableView& u = usable[v];
+      const View& view = views[u.index];
+      view_ssr(params, u, view, &residuals);
+      std::vector<double>& w = refinement.sqrt_weights(v);
+      int outliers = 0;
+      for (size_t i = 0; i < residuals.size(); ++i) {
+        // A NaN residual (never expected) counts as an outlier, not as an inlier.
+        const bool inlier = residuals[i].norm() <= threshold;
+        u.inlier[i] = inlier ? 1 : 0;
+        w[i] = inlier ? 1.0 : 0.0;
+        if (!inlier) ++outliers;
+      }
+      const int inliers = static_cast<int>(residuals.size()) - outliers;
+      if (outliers > options.max_outlier_fraction * static_cast<double>(residuals.size()) ||
+          inliers < 4) {
+        ViewResult& vr = result.views[u.index];
+        vr.problem = std::to_string(outliers) + " of its " + std::to_string(residuals.size()) +
+                     " points are outliers (residual above " + format_px(threshold) +
+                     " px); dropped";
+        vr.num_outliers = outliers;
+        for (size_t i = 0; i < u.inlier.size(); ++i) {
+          if (!u.inlier[i]) vr.outlier_indices.push_back(static_cast<int>(i));
+        }
+        dropped_outliers += outliers;
+        result.warnings.push_back(view_label(view, u.index) + " dropped: " + vr.problem);
+        refinement.drop_view(v);
+        keep[v] = 0;
+      }
+    }
+    result.num_outliers = dropped_outliers;
+    const int remaining = static_cast<int>(std::count(keep.begin(), keep.end(), 1));
+    if (remaining < needed_views) {
+      result.num_used_views = remaining;
+      return fail(std::move(result), Status::kTooFewViews,
+                  std::to_string(remaining) + " views remain after dropping views whose "
+                  "points are mostly outliers; this model needs at least " +
+                      std::to_string(needed_views) + ". Check the corner files, or turn "
+                      "outlier rejection off.", start);
+    }
+    const ceres::Solver::Summary summary = refinement.solve(true);
+    result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+    result.converged = summary.termination_type == ceres::CONVERGENCE;
+    result.solver_message = summary.message;
+    // Dropped views leave the list (their poses were held).
+    std::vector<UsableView> kept;
+    for (size_t v = 0; v < usable.size(); ++v) {
+      if (keep[v]) kept.push_back(std::move(usable[v]));
+    }
+    usable = std::move(kept);
+  } else {
+    const ceres::Solver::Summary summary = refinement.solve(true);
+    result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+    result.converged = summary.termination_type == ceres::CONVERGENCE;
+    result.solver_message = summary.message;
   }
-  if (k == 0) {
-    problem.SetParameterBlockConstant(camera_block);
-  } else if (k < kNumCameraParams) {
-    camera_manifold = std::make_unique<LinearSubspaceManifold>(basis);
-    problem.SetManifold(camera_block, camera_manifold.get());
-  }
-
-  ceres::Solver::Options solver_options;
-  solver_options.minimizer_type = ceres::TRUST_REGION;
-  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  solver_options.linear_solver_type = ceres::DENSE_SCHUR;
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (size_t v = 0; v < usable.size(); ++v) ordering->AddElementToGroup(&pose_blocks[7 * v], 0);
-  ordering->AddElementToGroup(camera_block, 1);
-  solver_options.linear_solver_ordering = ordering;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.function_tolerance = options.function_tolerance;
-  solver_options.gradient_tolerance = options.gradient_tolerance;
-  solver_options.parameter_tolerance = options.parameter_tolerance;
-  solver_options.num_threads =
-      options.num_threads > 0 ? options.num_threads
-                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.minimizer_progress_to_stdout = false;
-
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-  result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
-  result.converged = summary.termination_type == ceres::CONVERGENCE;
-
-  for (size_t v = 0; v < usable.size(); ++v) {
-    usable[v].T_cam_board = SE3::from_parameters(&pose_blocks[7 * v]);
-  }
+  result.num_used_views = static_cast<int>(usable.size());
   result.camera = Camera(params, options.image_width, options.image_height);
 
-  // --- Residuals and RMS ---
+  // --- Residuals and RMS, over the inliers ---
   double ssr = 0.0;
+  result.num_points = 0;
   for (const auto& u : usable) {
     ViewResult& vr = result.views[u.index];
     vr.used = true;
     vr.T_cam_board = u.T_cam_board;
-    const double view_sum = view_ssr(params, u.T_cam_board, views[u.index], &vr.residuals);
-    vr.rms_px = std::sqrt(view_sum / std::max(1, vr.num_points));
+    const double view_sum = view_ssr(params, u, views[u.index], &vr.residuals);
+    const int inliers = static_cast<int>(std::count(u.inlier.begin(), u.inlier.end(), 1));
+    vr.num_outliers = vr.num_points - inliers;
+    for (size_t i = 0; i < u.inlier.size(); ++i) {
+      if (!u.inlier[i]) vr.outlier_indices.push_back(static_cast<int>(i));
+    }
+    vr.rms_px = std::sqrt(view_sum / std::max(1, inliers));
     ssr += view_sum;
+    result.num_points += inliers;
+    result.num_outliers += vr.num_outliers;
   }
   result.rms_px = std::sqrt(ssr / std::max(1, result.num_points));
   result.stages.push_back({"refinement", result.rms_px});
@@ -460,7 +628,7 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
   if (!result.converged) {
     return fail(std::move(result), Status::kNoConvergence,
                 "the refinement did not converge in " + std::to_string(result.iterations) +
-                    " iterations (" + summary.message +
+                    " iterations (" + result.solver_message +
                     "); allow more iterations or check the corners for gross errors",
                 start);
   }

@@ -4,45 +4,90 @@
 
 namespace camcalib {
 
-bool ReprojectionCost::Evaluate(double const* const* parameters, double* residuals,
-                                double** jacobians) const {
-  const Eigen::Map<const CameraParams> camera(parameters[0]);
-  const double* pose = parameters[1];
-  const Eigen::Vector3d v(pose[0], pose[1], pose[2]);
+namespace {
+
+// Residual (projected minus observed pixel) of one board point with analytic
+// Jacobians, row-major, written at the given row strides (the per-view cost stacks
+// many points). Shared by ReprojectionCost and ViewReprojectionCost.
+inline bool reprojection_kernel(const double* camera_params, const double* pose, double board_x,
+                                double board_y, double u, double v, double weight,
+                                double* residuals, double* J_camera, double* J_pose) {
+  const Eigen::Map<const CameraParams> camera(camera_params);
+  const Eigen::Vector3d q_vec(pose[0], pose[1], pose[2]);
   const double w = pose[3];
   const Eigen::Vector3d t(pose[4], pose[5], pose[6]);
-  const Eigen::Vector3d p_board(board_x_, board_y_, 0.0);
+  const Eigen::Vector3d p_board(board_x, board_y, 0.0);
 
   // R(q) p = p + 2 w (v x p) + 2 v x (v x p) for a unit quaternion q = (w, v).
-  const Eigen::Vector3d v_cross_p = v.cross(p_board);
-  const Eigen::Vector3d p_cam = p_board + 2.0 * w * v_cross_p + 2.0 * v.cross(v_cross_p) + t;
+  const Eigen::Vector3d v_cross_p = q_vec.cross(p_board);
+  const Eigen::Vector3d p_cam =
+      p_board + 2.0 * w * v_cross_p + 2.0 * q_vec.cross(v_cross_p) + t;
 
   Eigen::Vector2d pixel;
-  Eigen::Matrix<double, 2, kNumCameraParams> J_camera;
+  Eigen::Matrix<double, 2, kNumCameraParams> J_cam;
   Eigen::Matrix<double, 2, 3> J_point;
-  const bool want_camera = jacobians != nullptr && jacobians[0] != nullptr;
-  const bool want_pose = jacobians != nullptr && jacobians[1] != nullptr;
-  if (!project_point(camera, p_cam, &pixel, want_camera ? &J_camera : nullptr,
-                     want_pose ? &J_point : nullptr)) {
+  if (!project_point(camera, p_cam, &pixel, J_camera ? &J_cam : nullptr,
+                     J_pose ? &J_point : nullptr)) {
     return false;  // Behind the camera: Ceres rejects the step.
   }
-  residuals[0] = pixel.x() - u_;
-  residuals[1] = pixel.y() - v_;
+  residuals[0] = weight * (pixel.x() - u);
+  residuals[1] = weight * (pixel.y() - v);
 
-  if (want_camera) {
-    Eigen::Map<Eigen::Matrix<double, 2, kNumCameraParams, Eigen::RowMajor>> J(jacobians[0]);
-    J = J_camera;
+  if (J_camera != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 2, kNumCameraParams, Eigen::RowMajor>> J(J_camera);
+    J = weight * J_cam;
   }
-  if (want_pose) {
+  if (J_pose != nullptr) {
     // d P_cam / d(qx qy qz qw tx ty tz), from the formula above.
     Eigen::Matrix<double, 3, 7> J_pcam_pose;
     J_pcam_pose.leftCols<3>() = -2.0 * w * skew(p_board) +
-                                2.0 * (v.dot(p_board) * Eigen::Matrix3d::Identity() +
-                                       v * p_board.transpose() - 2.0 * p_board * v.transpose());
+                                2.0 * (q_vec.dot(p_board) * Eigen::Matrix3d::Identity() +
+                                       q_vec * p_board.transpose() -
+                                       2.0 * p_board * q_vec.transpose());
     J_pcam_pose.col(3) = 2.0 * v_cross_p;
     J_pcam_pose.rightCols<3>().setIdentity();
-    Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(jacobians[1]);
-    J.noalias() = J_point * J_pcam_pose;
+    Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(J_pose);
+    J.noalias() = weight * J_point * J_pcam_pose;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool ReprojectionCost::Evaluate(double const* const* parameters, double* residuals,
+                                double** jacobians) const {
+  return reprojection_kernel(parameters[0], parameters[1], board_x_, board_y_, u_, v_, 1.0,
+                             residuals, jacobians ? jacobians[0] : nullptr,
+                             jacobians ? jacobians[1] : nullptr);
+}
+
+ViewReprojectionCost::ViewReprojectionCost(const std::vector<Eigen::Vector2d>& board_points,
+                                           const std::vector<Eigen::Vector2d>& image_points) {
+  points_.reserve(board_points.size());
+  for (size_t i = 0; i < board_points.size(); ++i) {
+    points_.emplace_back(board_points[i].x(), board_points[i].y(), image_points[i].x(),
+                         image_points[i].y());
+  }
+  sqrt_weights_.assign(points_.size(), 1.0);
+  set_num_residuals(static_cast<int>(2 * points_.size()));
+  mutable_parameter_block_sizes()->push_back(kNumCameraParams);
+  mutable_parameter_block_sizes()->push_back(7);
+}
+
+bool ViewReprojectionCost::Evaluate(double const* const* parameters, double* residuals,
+                                    double** jacobians) const {
+  double* J_camera = jacobians ? jacobians[0] : nullptr;
+  double* J_pose = jacobians ? jacobians[1] : nullptr;
+  for (size_t i = 0; i < points_.size(); ++i) {
+    const Eigen::Vector4d& p = points_[i];
+    if (!reprojection_kernel(parameters[0], parameters[1], p[0], p[1], p[2], p[3],
+                             sqrt_weights_[i], residuals + 2 * i,
+                             J_camera ? J_camera + 2 * i * kNumCameraParams : nullptr,
+                             J_pose ? J_pose + 2 * i * 7 : nullptr)) {
+      // A point behind the camera rejects the step, even one with zero weight: the
+      // board is rigid, so such a pose is wrong for the whole view.
+      return false;
+    }
   }
   return true;
 }

@@ -22,9 +22,26 @@ camcalib_add_test(homography_test SOURCES homography_test.cc)
 camcalib_add_test(zhang_test SOURCES zhang_test.cc)
 camcalib_add_test(calibrate_test SOURCES calibrate_test.cc)
 camcalib_add_test(statistics_test SOURCES statistics_test.cc)
+camcalib_add_test(outliers_test SOURCES outliers_test.cc)
 
 # --- OpenCV agreement and everything OpenCV-facing ---
 if(CAMCALIB_BUILD_IO)
   camcalib_add_test(opencv_agreement_test SOURCES opencv_agreement_test.cc LIBS ${OpenCV_LIBS})
   camcalib_add_test(detect_test SOURCES detect_test.cc LIBS camcalib::io ${OpenCV_LIBS})
+  camcalib_add_test(undistort_test SOURCES undistort_test.cc LIBS camcalib::io ${OpenCV_LIBS})
+  # camcalib::io's parsers and writers; calib_app run as a program.
+  camcalib_add_test(corner_io_test SOURCES corner_io_test.cc LIBS camcalib::io)
+  camcalib_add_test(result_io_test SOURCES result_io_test.cc
+                    LIBS camcalib::io nlohmann_json::nlohmann_json)
+  if(TARGET calib_app)
+    camcalib_add_test(calib_app_test SOURCES calib_app_test.cc
+                      LIBS camcalib::io nlohmann_json::nlohmann_json)
+    target_compile_definitions(calib_app_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
+    add_dependencies(calib_app_test calib_app)
+  endif()
 endif()
+
+# --- package API (issue 7): Camera's copy / thread / allocation promises; every public
+# header compiles on its own ---
+camcalib_add_test(camera_api_test SOURCES camera_api_test.cc LIBS Threads::Threads)
+include(${CMAKE_CURRENT_SOURCE_DIR}/header_tests.cmake)

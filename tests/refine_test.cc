@@ -123,6 +123,42 @@ TEST(ReprojectionCostTest, GradientCheckerWithManifolds) {
   }
 }
 
+TEST(ViewReprojectionCostTest, StacksThePerPointCostWithWeights) {
+  std::mt19937_64 rng(37);
+  const Sample s = random_sample(rng);
+  std::vector<Eigen::Vector2d> board, image;
+  for (int i = 0; i < 5; ++i) {
+    const Sample other = random_sample(rng);
+    board.push_back(other.board);
+    image.push_back(other.pixel);
+  }
+  ViewReprojectionCost view_cost(board, image);
+  ASSERT_EQ(view_cost.num_residuals(), 10);
+  view_cost.sqrt_weights()[3] = 0.5;
+  view_cost.sqrt_weights()[4] = 0.0;
+  const double* parameters[2] = {s.camera.data(), s.pose.data()};
+  double r[10], J_camera[10 * 10], J_pose[10 * 7];
+  double* jac[2] = {J_camera, J_pose};
+  ASSERT_TRUE(view_cost.Evaluate(parameters, r, jac));
+  for (int i = 0; i < 5; ++i) {
+    const double w = view_cost.sqrt_weights()[i];
+    const ReprojectionCost point_cost(board[i], image[i]);
+    double r_point[2], J_camera_point[20], J_pose_point[14];
+    double* jac_point[2] = {J_camera_point, J_pose_point};
+    ASSERT_TRUE(point_cost.Evaluate(parameters, r_point, jac_point));
+    for (int k = 0; k < 2; ++k) EXPECT_EQ(r[2 * i + k], w * r_point[k]);
+    for (int k = 0; k < 20; ++k) EXPECT_DOUBLE_EQ(J_camera[20 * i + k], w * J_camera_point[k]);
+    for (int k = 0; k < 14; ++k) EXPECT_DOUBLE_EQ(J_pose[14 * i + k], w * J_pose_point[k]);
+  }
+  // Through the gradient checker with the manifolds, as the solver uses it.
+  const SE3Manifold se3;
+  const LinearSubspaceManifold camera_manifold(Eigen::MatrixXd::Identity(10, 10));
+  std::vector<const ceres::Manifold*> manifolds = {&camera_manifold, &se3};
+  ceres::GradientChecker checker(&view_cost, &manifolds, ceres::NumericDiffOptions());
+  ceres::GradientChecker::ProbeResults results;
+  EXPECT_TRUE(checker.Probe(parameters, 1e-6, &results)) << results.error_log;
+}
+
 TEST(ReprojectionCostTest, FailsBehindTheCamera) {
   CameraParams camera = CameraParams::Zero();
   camera[kFx] = camera[kFy] = 1000.0;

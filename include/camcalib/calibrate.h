@@ -53,6 +53,19 @@ struct CalibrationOptions {
   int image_width = 0;
   int image_height = 0;
 
+  // Outliers (docs/method.md, "Outliers"): a robust first solve (Huber loss at
+  // `huber_threshold` robust sigmas), then every point whose residual norm exceeds
+  // `outlier_threshold` robust sigmas is rejected, and a plain least-squares solve on the
+  // inliers gives the result, so that on clean data it is the maximum-likelihood one.
+  // The robust sigma is the per-axis noise estimated from the median residual norm
+  // (median |r| / sqrt(2 ln 2) for Gaussian noise).
+  bool reject_outliers = true;
+  double outlier_threshold = 5.0;
+  double huber_threshold = 3.0;
+  /// A view is dropped (with a warning) when more than this fraction of its points
+  /// are outliers.
+  double max_outlier_fraction = 0.5;
+
   // Solver.
   int max_iterations = 100;
   int num_threads = 0;  ///< 0: all hardware threads.
@@ -86,10 +99,14 @@ struct ViewResult {
   bool used = false;        ///< False when the view was rejected (see `problem`).
   std::string problem;      ///< Why the view was rejected, empty when used.
   SE3 T_cam_board;          ///< Board to camera; valid when used.
-  int num_points = 0;
-  double rms_px = 0.0;      ///< Per point, this view.
-  /// Observed minus projected pixel, one per point of the view (empty when unused).
+  int num_points = 0;        ///< All points of the view, outliers included.
+  int num_outliers = 0;      ///< Points rejected as outliers.
+  double rms_px = 0.0;       ///< Per point, over this view's inliers.
+  /// Observed minus projected pixel, one per point of the view, outliers included
+  /// (empty when the view was not used).
   std::vector<Eigen::Vector2d> residuals;
+  /// Indices (into the view's points) of the outliers, ascending.
+  std::vector<int> outlier_indices;
 };
 
 struct CalibrationResult {
@@ -102,9 +119,13 @@ struct CalibrationResult {
   Camera camera;
   std::vector<ViewResult> views;  ///< One per input view, in input order.
 
-  double rms_px = 0.0;       ///< sqrt(sum |r|^2 / points), the value cv::calibrateCamera returns.
-  int num_points = 0;        ///< Points in the used views.
+  /// sqrt(sum |r|^2 / points) over the inliers: the value cv::calibrateCamera returns.
+  double rms_px = 0.0;
+  int num_points = 0;        ///< Inlier points of the used views (those in the final fit).
+  int num_outliers = 0;      ///< Points rejected as outliers, over all views.
   int num_used_views = 0;
+  /// Robust per-axis noise estimate (px) from the robust solve; 0 without rejection.
+  double robust_sigma_px = 0.0;
 
   /// Which of the ten camera parameters were estimated (the rest were held).
   std::array<bool, kNumCameraParams> estimated{};
@@ -117,8 +138,9 @@ struct CalibrationResult {
   int num_free_parameters = 0;  ///< p: estimated camera parameters + 6 per used view.
 
   std::vector<StageReport> stages;
-  int iterations = 0;
+  int iterations = 0;        ///< Of the final least-squares solve.
   bool converged = false;
+  std::string solver_message;  ///< Ceres' termination message.
   double initial_rms_px = 0.0;  ///< Before the refinement.
   double seconds = 0.0;         ///< Wall time of calibrate().
 

@@ -28,6 +28,26 @@ class ReprojectionCost final : public ceres::SizedCostFunction<2, kNumCameraPara
   double board_x_, board_y_, u_, v_;
 };
 
+/// The reprojection errors of a whole view in one residual block: 2 residuals per
+/// point, each scaled by the point's weight sqrt(w_i) (w_i = 0 removes a point, as for an
+/// outlier; the iteratively reweighted robust solve sets Huber weights). Each point's
+/// residual and Jacobians are exactly those of ReprojectionCost (one shared kernel).
+/// One block per view instead of one per point cuts Ceres' per-block overhead (problem
+/// set-up, evaluation bookkeeping, Schur updates) by the number of points per view.
+class ViewReprojectionCost final : public ceres::CostFunction {
+ public:
+  ViewReprojectionCost(const std::vector<Eigen::Vector2d>& board_points,
+                       const std::vector<Eigen::Vector2d>& image_points);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+  /// sqrt(w_i) per point, 1 initially; may be changed between solves.
+  std::vector<double>& sqrt_weights() { return sqrt_weights_; }
+
+ private:
+  std::vector<Eigen::Vector4d> points_;  // (X, Y, u, v)
+  std::vector<double> sqrt_weights_;
+};
+
 /// SE(3) on the 7-vector [qx qy qz qw tx ty tz], with the left perturbation
 /// Plus(T, delta) = exp(delta) * T, delta = [rho; phi], and Minus(T2, T1) = log(T2 T1^-1).
 class SE3Manifold final : public ceres::Manifold {
