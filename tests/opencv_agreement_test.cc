@@ -79,7 +79,9 @@ TEST(OpenCvAgreementTest, SyntheticNoisyViews) {
   so.seed = 77;
   const auto scene = testing::make_scene(testing::default_synthetic_camera(), so);
   const auto views = as_float(scene.views);
-  const CalibrationResult ours = calibrate(views);
+  CalibrationOptions options;
+  options.reject_outliers = false;  // The same cost as OpenCV's: every point.
+  const CalibrationResult ours = calibrate(views, options);
   ASSERT_TRUE(ours.ok()) << ours.message;
   const OpenCvCalibration theirs = opencv_calibrate(views, cv::Size(1280, 960));
   expect_agreement(ours, theirs, 1e-6);
@@ -128,9 +130,11 @@ View read_grid_file(const std::string& path, double square) {
 }
 
 TEST(OpenCvAgreementTest, OpenCvLeftSampleCorners) {
+  // OpenCV's sample has left01..left14 without left10: 13 views of 9 x 6 corners.
   std::vector<View> views;
   for (int i = 1; i <= 14; ++i) {
-    char name[64];
+    if (i == 10) continue;
+    char name[256];
     std::snprintf(name, sizeof(name), "%s/data/left/left%02d.txt", CAMCALIB_SOURCE_DIR, i);
     views.push_back(read_grid_file(name, 25.0));
     ASSERT_EQ(views.back().board_points.size(), 54u) << name;
@@ -139,6 +143,7 @@ TEST(OpenCvAgreementTest, OpenCvLeftSampleCorners) {
   CalibrationOptions options;
   options.image_width = 640;
   options.image_height = 480;
+  options.reject_outliers = false;  // The same cost as OpenCV's: every point.
   const CalibrationResult ours = calibrate(views, options);
   ASSERT_TRUE(ours.ok()) << ours.message;
   const OpenCvCalibration theirs = opencv_calibrate(views, cv::Size(640, 480));
