@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Installs the dependencies (scripts/install_deps.sh) and builds everything into
+# ${BUILD_DIR:-build}. Extra arguments go to the CMake configure step.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install_deps.sh
+BUILD_DIR="${BUILD_DIR:-build}"
+mkdir -p "$BUILD_DIR"
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" > "$BUILD_DIR/configure.log" 2>&1 ||
+  { cat "$BUILD_DIR/configure.log"; exit 1; }
+cmake --build "$BUILD_DIR" -j"$(nproc)"
