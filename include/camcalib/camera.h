@@ -1,6 +1,6 @@
 // Pinhole camera with optional skew and Brown-Conrady distortion (k1 k2 k3 p1 p2).
 //
-// Conventions (docs/conventions.md): pixels follow OpenCV, the centre of the top-left
+// Conventions (docs/method.md): pixels follow OpenCV, the centre of the top-left
 // pixel is (0, 0), u grows to the right and v downwards. A camera-frame point is
 // P_cam = (X, Y, Z) with Z along the optical axis, in front of the camera when Z > 0.
 //
