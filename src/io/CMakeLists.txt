@@ -5,6 +5,7 @@ add_library(camcalib_io
   result_io.cc
   file_util.cc
   detect.cc
+  undistort.cc
 )
 add_library(camcalib::io ALIAS camcalib_io)
 target_include_directories(camcalib_io PUBLIC
