@@ -16,6 +16,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -62,6 +63,7 @@ struct AppOptions {
   bool fix_principal_point = false;
   bool fix_aspect_ratio = false;
   bool fix_focal = false;
+  bool keep_outliers = false;
   std::string initial_guess;
   std::string output;
   std::optional<ResultFormat> format;  // Resolved from --format or the extension.
@@ -128,20 +130,28 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                kProgram};
   app.set_version_flag("--version", std::string(kProgram) + " " + kVersion);
   app.footer(std::string("\n") + kExitCodeHelp +
-             "\nFormats of the corner and result files: docs/formats.md.");
+             "\nFormats of the corner and result files: docs/formats.md.\n");
 
   CLI::Option_group* input = app.add_option_group("Input", "Where the views come from (one of)");
   input->add_option("--corners", options->corners_dir,
                     "Directory of corner files, one view per .txt/.csv file, in natural "
                     "order (grid 'rows,cols' + 'row,col,u,v' lines, or 'X Y u v' lines)")
       ->type_name("DIR");
-  input->require_option(1);
+  // No input->require_option(1): CLI11 checks requirements before unknown flags, and a
+  // typo ("--corner") should be reported as such. The check is below.
 
   app.add_option("--square", options->square,
                  "Size of a board square, the unit of the board points and of tvec")
       ->type_name("SIZE")
       ->capture_default_str()
-      ->check(CLI::Range(1e-12, 1e12));
+      ->check([](const std::string& text) {
+        // Same bound as the parser's on any number (CornerReadLimits::max_abs_value).
+        char* end = nullptr;
+        const double value = std::strtod(text.c_str(), &end);
+        return *end == '\0' && std::isfinite(value) && value > 0 && value <= 1e12
+                   ? std::string()
+                   : "'" + text + "' is not a positive size (at most 1e12)";
+      });
   std::string image_size;
   app.add_option("--image-size", image_size, "Image size in pixels, e.g. 640x480")
       ->type_name("WxH")
@@ -171,6 +181,8 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                "Hold fx/fy at the guess's ratio, or at 1");
   app.add_flag("--fix-focal", options->fix_focal,
                "Hold fx and fy at the guess's values (needs --initial-guess)");
+  app.add_flag("--keep-outliers", options->keep_outliers,
+               "Fit every point; by default points far from the robust fit are rejected");
   app.add_option("--threads", options->threads, "Solver threads, 0 for all cores")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
@@ -182,7 +194,10 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   std::string format_name;
   app.add_option("--format", format_name, "Output format, overriding the extension")
       ->type_name("json|opencv|ros")
-      ->check(CLI::IsMember({"json", "opencv", "ros"}))
+      ->check([](const std::string& name) {
+        return parse_result_format(name) ? std::string()
+                                         : "'" + name + "' is not json, opencv or ros";
+      })
       ->needs(output);
   app.add_option("--camera-name", options->camera_name, "camera_name of the ROS file")
       ->capture_default_str();
@@ -204,6 +219,9 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
     print_error(message);
     return kExitUsage;
   };
+  if (options->corners_dir.empty()) {
+    return usage_error("no input: give the views with --corners DIR");
+  }
   if (!image_size.empty()) {
     parse_image_size(image_size, &options->image_width, &options->image_height);
   }
@@ -297,7 +315,9 @@ const char* hint_for(Status status) {
   return "";
 }
 
-void print_summary(const AppOptions& options, const CalibrationResult& result) {
+// `views` are the input views, parallel to result.views.
+void print_summary(const AppOptions& options, const std::vector<View>& views,
+                   const CalibrationResult& result) {
   std::ostream& out = std::cout;
   out << kProgram << " " << kVersion << ": " << result.message << "\n";
   if (options.verbose) {
@@ -322,7 +342,9 @@ void print_summary(const AppOptions& options, const CalibrationResult& result) {
         << " px\n";
   }
   out << "\nRMS reprojection error: " << format("%.6g", result.rms_px) << " px per point ("
-      << result.num_points << " points, " << result.num_used_views << " views)\n";
+      << result.num_points << " points in " << result.num_used_views << " views";
+  if (result.num_outliers > 0) out << "; " << result.num_outliers << " outliers rejected";
+  out << ")\n";
 
   // Views whose RMS stands out from the median are worth a look (a bad detection, a
   // blurred image).
@@ -339,14 +361,15 @@ void print_summary(const AppOptions& options, const CalibrationResult& result) {
   }
   std::size_t name_width = 4;
   for (const ViewResult& view : result.views) name_width = std::max(name_width, view.name.size());
-  out << "\nViews:\n    #  name" << std::string(name_width - 4, ' ') << "  points    rms_px\n";
+  out << "\nViews:\n    #  name" << std::string(name_width - 4, ' ')
+      << "  points  outliers    rms_px\n";
   int flagged = 0;
   for (std::size_t i = 0; i < result.views.size(); ++i) {
     const ViewResult& view = result.views[i];
     char index[24];
     std::snprintf(index, sizeof index, "%5zu", i + 1);
     out << index << "  " << view.name << std::string(name_width - view.name.size(), ' ')
-        << format("  %6.0f", view.num_points);
+        << format("  %6.0f", view.num_points) << format("  %8.0f", view.num_outliers);
     if (!view.used) {
       out << "   skipped: " << view.problem << "\n";
       continue;
@@ -358,6 +381,19 @@ void print_summary(const AppOptions& options, const CalibrationResult& result) {
       ++flagged;
     }
     out << "\n";
+    if (options.verbose) {
+      // Where each rejected point is, so that the user can look at it in the image.
+      for (const int k : view.outlier_indices) {
+        if (k < 0 || static_cast<std::size_t>(k) >= view.residuals.size()) continue;
+        out << "         outlier: point " << k;
+        if (i < views.size() && static_cast<std::size_t>(k) < views[i].board_points.size()) {
+          const Eigen::Vector2d& board = views[i].board_points[k];
+          out << " at board (" << format("%g", board.x()) << ", " << format("%g", board.y())
+              << ")";
+        }
+        out << ", residual " << format("%.3g px", view.residuals[k].norm()) << "\n";
+      }
+    }
   }
   if (flagged > 0) {
     out << "  " << flagged << " view(s) above twice the median RMS ("
@@ -390,6 +426,7 @@ CalibrationOptions calibration_options(const AppOptions& options) {
   co.fix_focal_length = options.fix_focal;
   co.image_width = options.image_width;
   co.image_height = options.image_height;
+  co.reject_outliers = !options.keep_outliers;
   co.num_threads = options.threads;
   return co;
 }
@@ -461,7 +498,7 @@ int run(int argc, char** argv) {
       return kExitInput;
     }
   }
-  if (!options.quiet) print_summary(options, result);
+  if (!options.quiet) print_summary(options, input.views, result);
   return kExitSuccess;
 }
 

@@ -65,15 +65,23 @@ std::string json_text(const CalibrationResult& result) {
   }
   j["estimated"] = estimated;
   j["std_dev"] = std_dev;
+  // "points" counts every point of the used views, as each view's "points" does, and
+  // "outliers" those of them the core rejected; rms_px is over the rest.
+  int points = 0, outliers = 0;
+  for (const ViewResult& view : result.views) {
+    if (!view.used) continue;
+    points += view.num_points;
+    outliers += view.num_outliers;
+  }
   j["rms_px"] = json_number_or_null(result.rms_px);
-  j["points"] = result.num_points;
-  j["outliers"] = 0;  // The core has no robust loss yet: every point is an inlier.
+  j["points"] = points;
+  j["outliers"] = outliers;
   OrderedJson views = OrderedJson::array();
   for (const ViewResult& view : result.views) {
     OrderedJson v;
     v["name"] = view.name;
     v["points"] = view.num_points;
-    v["outliers"] = 0;
+    v["outliers"] = view.num_outliers;
     if (view.used) {
       v["rms_px"] = json_number_or_null(view.rms_px);
       v["rvec"] = json_vector3(view.T_cam_board.rvec());
