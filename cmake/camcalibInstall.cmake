@@ -1,42 +1,81 @@
-# Installation and package export: `find_package(camcalib REQUIRED)` then link
-# camcalib::camcalib (core: Eigen + Ceres) and, if built, camcalib::io (OpenCV side).
+# Installation and package export (docs/using_the_library.md).
+#
+#   find_package(camcalib 0.1 REQUIRED)                  # core; io too when OpenCV is found
+#   find_package(camcalib 0.1 REQUIRED COMPONENTS core)  # core only: never looks for OpenCV
+#   find_package(camcalib 0.1 REQUIRED COMPONENTS io)    # fails unless camcalib::io is usable
+#   target_link_libraries(slam PRIVATE camcalib::camcalib camcalib::io)
+#
+# Two export sets, so that the core can be found on a machine without OpenCV:
+#   camcalibTargets.cmake    camcalib::camcalib  (Eigen3, Ceres, Threads)
+#   camcalibIoTargets.cmake  camcalib::io        (camcalib::camcalib, OpenCV)
+# The same files are written for the build tree (camcalib_DIR=<build dir>), which is
+# usable without installing.
 include(CMakePackageConfigHelpers)
 
 set(CAMCALIB_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/camcalib)
 
-install(DIRECTORY include/camcalib DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-        PATTERN "*.in" EXCLUDE)
-install(FILES ${PROJECT_BINARY_DIR}/include/camcalib/version.h
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/camcalib)
-
-set(CAMCALIB_EXPORTED_TARGETS camcalib)
 if(TARGET camcalib_io)
-  list(APPEND CAMCALIB_EXPORTED_TARGETS camcalib_io)
   set(CAMCALIB_HAS_IO TRUE)
 else()
   set(CAMCALIB_HAS_IO FALSE)
 endif()
 
-install(TARGETS ${CAMCALIB_EXPORTED_TARGETS}
-        EXPORT camcalibTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
-        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-if(TARGET calib_app)
-  install(TARGETS calib_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Headers: the sources' and the generated version.h. The io headers (detect.h includes
+# OpenCV) only when the io library is built.
+set(_camcalib_header_excludes PATTERN "*.in" EXCLUDE)
+if(NOT CAMCALIB_HAS_IO)
+  list(APPEND _camcalib_header_excludes PATTERN "io" EXCLUDE)
 endif()
+install(DIRECTORY include/camcalib DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        ${_camcalib_header_excludes})
+install(FILES ${PROJECT_BINARY_DIR}/include/camcalib/version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/camcalib)
 
+set(_camcalib_install_dirs
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+    INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS camcalib EXPORT camcalibTargets ${_camcalib_install_dirs})
 install(EXPORT camcalibTargets NAMESPACE camcalib:: DESTINATION ${CAMCALIB_CMAKE_DIR})
-# The build tree is usable without installing: point camcalib_DIR at the build folder.
 export(EXPORT camcalibTargets NAMESPACE camcalib::
        FILE ${PROJECT_BINARY_DIR}/camcalibTargets.cmake)
+if(CAMCALIB_HAS_IO)
+  install(TARGETS camcalib_io EXPORT camcalibIoTargets ${_camcalib_install_dirs})
+  install(EXPORT camcalibIoTargets NAMESPACE camcalib:: DESTINATION ${CAMCALIB_CMAKE_DIR})
+  export(EXPORT camcalibIoTargets NAMESPACE camcalib::
+         FILE ${PROJECT_BINARY_DIR}/camcalibIoTargets.cmake)
+endif()
 
+# The programs. With BUILD_SHARED_LIBS=ON they find the libraries relative to themselves.
+foreach(_camcalib_program calib_app extract_corners)
+  if(TARGET ${_camcalib_program})
+    if(BUILD_SHARED_LIBS)
+      file(RELATIVE_PATH _camcalib_bin_to_lib
+           ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR})
+      set_target_properties(${_camcalib_program} PROPERTIES
+        INSTALL_RPATH "$ORIGIN/${_camcalib_bin_to_lib}")
+    endif()
+    install(TARGETS ${_camcalib_program} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+endforeach()
+
+# The config file is written twice from one template. The build tree's copy differs in
+# one thing: export() keeps camcalib_io's $<BUILD_INTERFACE:nlohmann_json> (a PRIVATE,
+# header-only dependency of a static library) as $<LINK_ONLY:nlohmann_json::nlohmann_json>,
+# so the build tree's consumers must find nlohmann_json; the installed package must not.
+set(CAMCALIB_CONFIG_FOR_BUILD_TREE TRUE)
 configure_package_config_file(cmake/camcalibConfig.cmake.in
   ${PROJECT_BINARY_DIR}/camcalibConfig.cmake
+  INSTALL_DESTINATION ${PROJECT_BINARY_DIR}
+  INSTALL_PREFIX ${PROJECT_BINARY_DIR})
+set(CAMCALIB_CONFIG_FOR_BUILD_TREE FALSE)
+configure_package_config_file(cmake/camcalibConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/cmake/install/camcalibConfig.cmake
   INSTALL_DESTINATION ${CAMCALIB_CMAKE_DIR})
+# 0.x: a minor release may break the API, so 0.1 accepts 0.1.* only.
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/camcalibConfigVersion.cmake
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
-install(FILES ${PROJECT_BINARY_DIR}/camcalibConfig.cmake
+install(FILES ${PROJECT_BINARY_DIR}/cmake/install/camcalibConfig.cmake
               ${PROJECT_BINARY_DIR}/camcalibConfigVersion.cmake
         DESTINATION ${CAMCALIB_CMAKE_DIR})
