@@ -80,6 +80,9 @@ NumberCheck parse_real(std::string_view text, const CornerReadLimits& limits) {
   // from_chars rejects a leading '+', which hand-written files do contain.
   if (first != last && *first == '+') ++first;
   const auto [end, ec] = std::from_chars(first, last, out.value);
+  const bool good = ec == std::errc() && end == last && std::isfinite(out.value) &&
+                    std::fabs(out.value) <= limits.max_abs_value;
+  if (good) return out;  // The common case: no message to build.
   const std::string shown = "'" + detail::printable(text) + "'";
   if (ec == std::errc::invalid_argument || end != last) {
     out.error = shown + " is not a number";
@@ -161,6 +164,13 @@ CornerFileResult parse_corner_text(const std::string& file_name, const std::stri
   long long rows = 0, cols = 0;
   int header_line = 0;
   std::optional<SeenCorners> seen;
+
+  // One allocation for a typical view instead of a doubling series; capped so that a
+  // file of empty lines cannot make it reserve gigabytes.
+  const std::size_t expected_points =
+      std::min<std::size_t>(std::count(text.begin(), text.end(), '\n') + 1, 1 << 16);
+  result.view.board_points.reserve(expected_points);
+  result.view.image_points.reserve(expected_points);
 
   int line_number = 0;
   std::size_t pos = 0;
