@@ -41,6 +41,10 @@ install(EXPORT camcalibTargets NAMESPACE camcalib:: DESTINATION ${CAMCALIB_CMAKE
 export(EXPORT camcalibTargets NAMESPACE camcalib::
        FILE ${PROJECT_BINARY_DIR}/camcalibTargets.cmake)
 if(CAMCALIB_HAS_IO)
+  if(BUILD_SHARED_LIBS)
+    # libcamcalib_io.so finds libcamcalib.so beside it, whoever loads it.
+    set_target_properties(camcalib_io PROPERTIES INSTALL_RPATH "$ORIGIN")
+  endif()
   install(TARGETS camcalib_io EXPORT camcalibIoTargets ${_camcalib_install_dirs})
   install(EXPORT camcalibIoTargets NAMESPACE camcalib:: DESTINATION ${CAMCALIB_CMAKE_DIR})
   export(EXPORT camcalibIoTargets NAMESPACE camcalib::
