@@ -130,9 +130,13 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                kProgram};
   app.set_version_flag("--version", std::string(kProgram) + " " + kVersion);
   app.footer(std::string("\n") + kExitCodeHelp +
-             "\nFormats of the corner and result files: docs/formats.md.\n");
+             "\nThe corner and result file formats: docs/formats.md; this program: docs/calib_app.md.\n");
 
-  CLI::Option_group* input = app.add_option_group("Input", "Where the views come from (one of)");
+  // Groups make the help readable; they do not change the parsing.
+  CLI::Option_group* input = app.add_option_group("Input", "The views (from one source) and their units");
+  CLI::Option_group* model = app.add_option_group("Model", "What is estimated and how");
+  CLI::Option_group* output_group = app.add_option_group("Output");
+  CLI::Option_group* messages = app.add_option_group("Messages");
   input->add_option("--corners", options->corners_dir,
                     "Directory of corner files, one view per .txt/.csv file, in natural "
                     "order (grid 'rows,cols' + 'row,col,u,v' lines, or 'X Y u v' lines)")
@@ -140,7 +144,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   // No input->require_option(1): CLI11 checks requirements before unknown flags, and a
   // typo ("--corner") should be reported as such. The check is below.
 
-  app.add_option("--square", options->square,
+  input->add_option("--square", options->square,
                  "Size of a board square, the unit of the board points and of tvec")
       ->type_name("SIZE")
       ->capture_default_str()
@@ -153,7 +157,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                    : "'" + text + "' is not a positive size (at most 1e12)";
       });
   std::string image_size;
-  app.add_option("--image-size", image_size, "Image size in pixels, e.g. 640x480")
+  input->add_option("--image-size", image_size, "Image size in pixels, e.g. 640x480")
       ->type_name("WxH")
       ->check([](const std::string& text) {
         int w = 0, h = 0;
@@ -161,49 +165,56 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                    ? std::string()
                    : "'" + text + "' is not WIDTHxHEIGHT with positive whole numbers";
       });
-  app.add_option("--initial-guess", options->initial_guess,
+  model->add_option("--initial-guess", options->initial_guess,
                  "Start from (and with --fix-* hold) the camera in this JSON or OpenCV/ROS "
                  "YAML file")
       ->type_name("FILE");
-  app.add_flag("--skip-bad-views", options->skip_bad_views,
+  input->add_flag("--skip-bad-views", options->skip_bad_views,
                  "Skip corner files that are not valid views (with a warning) instead of "
                  "stopping");
-  app.add_flag("--skew", options->skew, "Estimate the skew (needs 3 views)");
-  app.add_option("--distortion", options->distortion,
+  model->add_flag("--skew", options->skew, "Estimate the skew (needs 3 views)");
+  model->add_option("--distortion", options->distortion,
                  "Distortion coefficients to estimate: a comma list of k1,k2,k3,p1,p2, or "
                  "'none'")
       ->type_name("LIST")
       ->capture_default_str()
       ->check(check_distortion_list);
-  app.add_flag("--fix-principal-point", options->fix_principal_point,
+  model->add_flag("--fix-principal-point", options->fix_principal_point,
                "Hold (cx, cy) at the guess, or at the image centre (needs --image-size)");
-  app.add_flag("--fix-aspect-ratio", options->fix_aspect_ratio,
+  model->add_flag("--fix-aspect-ratio", options->fix_aspect_ratio,
                "Hold fx/fy at the guess's ratio, or at 1");
-  app.add_flag("--fix-focal", options->fix_focal,
+  model->add_flag("--fix-focal", options->fix_focal,
                "Hold fx and fy at the guess's values (needs --initial-guess)");
-  app.add_flag("--keep-outliers", options->keep_outliers,
+  model->add_flag("--keep-outliers", options->keep_outliers,
                "Fit every point; by default points far from the robust fit are rejected");
-  app.add_option("--threads", options->threads, "Solver threads, 0 for all cores")
+  model->add_option("--threads", options->threads, "Solver threads, 0 for all cores")
+      ->type_name("N")
       ->capture_default_str()
-      ->check(CLI::Range(0, 1024));
+      ->check([](const std::string& text) {
+        int n = -1;
+        return parse_int(text, &n) && n >= 0 && n <= 1024
+                   ? std::string()
+                   : "'" + text + "' is not a thread count in 0..1024";
+      });
 
-  CLI::Option* output = app.add_option("--output", options->output,
+  CLI::Option* output = output_group->add_option("--output", options->output,
                                        "Write the calibration here; the format follows the "
                                        "extension: .json, or .yaml/.yml/.xml for OpenCV")
                             ->type_name("FILE");
   std::string format_name;
-  app.add_option("--format", format_name, "Output format, overriding the extension")
+  output_group->add_option("--format", format_name, "Output format, overriding the extension")
       ->type_name("json|opencv|ros")
       ->check([](const std::string& name) {
         return parse_result_format(name) ? std::string()
                                          : "'" + name + "' is not json, opencv or ros";
       })
       ->needs(output);
-  app.add_option("--camera-name", options->camera_name, "camera_name of the ROS file")
+  output_group->add_option("--camera-name", options->camera_name, "camera_name of the ROS file")
+      ->type_name("NAME")
       ->capture_default_str();
   CLI::Option* verbose =
-      app.add_flag("--verbose,-v", options->verbose, "Also report each stage and every file");
-  app.add_flag("--quiet,-q", options->quiet, "Print nothing but errors")->excludes(verbose);
+      messages->add_flag("--verbose,-v", options->verbose, "Also report each stage and every file");
+  messages->add_flag("--quiet,-q", options->quiet, "Print nothing but errors")->excludes(verbose);
 
   try {
     app.parse(argc, argv);
@@ -403,6 +414,7 @@ void print_summary(const AppOptions& options, const std::vector<View>& views,
       << (result.converged ? "converged" : "not converged") << ", initial RMS "
       << format("%.6g", result.initial_rms_px) << " px, " << format("%.3f", result.seconds)
       << " s\n";
+  if (!result.converged || options.verbose) out << "  Ceres: " << result.solver_message << "\n";
   if (!options.output.empty()) {
     out << "Wrote " << options.output << " (" << result_format_name(*options.format) << ")\n";
   }

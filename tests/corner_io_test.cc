@@ -1,7 +1,8 @@
 // Tests of the corner file parser (camcalib/io/corner_io.h, docs/formats.md).
 #include "camcalib/io/corner_io.h"
 
-#include <chrono>
+#include <time.h>
+
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -123,14 +124,11 @@ TEST(CornerIo, RefusesAHugeFileBeforeReadingIt) {
   const std::string path = tmp.file("huge.txt");
   write_text(path, "");
   std::filesystem::resize_file(path, 100u << 20);  // Sparse: 100 MB of zero bytes.
-  const auto start = std::chrono::steady_clock::now();
   const CornerFileResult r = read_corner_file(path);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error->line, 0);
-  EXPECT_THAT(r.error->message, HasSubstr("larger than the limit"));
-  EXPECT_LT(seconds, 0.5);  // Refused from its size, not after reading 64 MB.
+  // The size in the message comes from fstat: refused before reading any of it.
+  EXPECT_THAT(r.error->message, HasSubstr("file is 104857600 bytes, larger than the limit"));
 
   CornerReadLimits small;
   small.max_file_bytes = 10;
@@ -338,6 +336,12 @@ TEST(CornerIo, SurvivesRandomlyDamagedInput) {
   EXPECT_GT(parsed, 0);  // The damage is mild enough that some files still parse.
 }
 
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 // 10,000 corner files of a 6 x 9 board must parse in well under a second or two.
 TEST(CornerIo, ReadsTenThousandFilesQuickly) {
   TempDir tmp;
@@ -354,16 +358,17 @@ TEST(CornerIo, ReadsTenThousandFilesQuickly) {
   for (int i = 0; i < kFiles; ++i) {
     std::ofstream(dir + "/view" + std::to_string(i) + ".txt") << text;
   }
-  const auto start = std::chrono::steady_clock::now();
+  // CPU time (user + system) of this process, so that a loaded machine (a parallel
+  // build, other tests) does not make the test fail; a quadratic step still would.
+  const double start = process_cpu_seconds();
   const CornerDirResult r = read_corner_dir(dir, 25.0);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = process_cpu_seconds() - start;
   ASSERT_TRUE(r.ok());
   ASSERT_EQ(r.views.size(), static_cast<std::size_t>(kFiles));
   EXPECT_EQ(r.views[9].name, "view9.txt");
   EXPECT_EQ(r.views[10].name, "view10.txt");
   RecordProperty("seconds", std::to_string(seconds));
-  std::printf("read %d corner files (%d points) in %.3f s\n", kFiles, kFiles * 54, seconds);
+  std::printf("read %d corner files (%d points) in %.3f s of CPU\n", kFiles, kFiles * 54, seconds);
 #if defined(__SANITIZE_ADDRESS__)
   EXPECT_LT(seconds, 10.0);
 #else
