@@ -41,6 +41,8 @@ struct BenchOptions {
   unsigned seed = 6;
   double noise_px = 0.3;
   bool fork_children = true;
+  std::string write_corners_dir;  // Write grid corner files instead of timing.
+  int write_corners_views = 150;
 };
 
 enum class Solver { kCamcalib, kOpenCvTight, kOpenCvDefault };
@@ -60,14 +62,24 @@ struct Measurement {
   bool ok = false;
   int views = 0;          // Views make_scene produced.
   int corners = 0;
-  double seconds = 0.0;   // Best of the repeats.
+  double seconds = 0.0;   // Best of the repeats (wall time).
+  double cpu_seconds = 0.0;  // CPU time (all threads, user + system) of that best run.
   double scene_seconds = 0.0;
   double rms_px = 0.0;
   int iterations = 0;
+  int outliers = 0;       // Points camcalib rejected as outliers.
   double params[9] = {};  // fx fy cx cy k1 k2 k3 p1 p2.
   long peak_rss_kb = 0;   // Filled in by the parent.
   char message[240] = {};
 };
+
+// CPU time of this process so far, all threads, user + system.
+double process_cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
 
 // Float-rounded observations: OpenCV takes float points, so both get the same values.
 std::vector<camcalib::View> make_views(const BenchOptions& options, int num_views) {
@@ -99,13 +111,18 @@ Measurement run_camcalib(const BenchOptions& options, const std::vector<camcalib
   co.num_threads = options.threads;
   m.seconds = std::numeric_limits<double>::infinity();
   for (int r = 0; r < std::max(1, options.repeat); ++r) {
+    const double cpu_start = process_cpu_seconds();
     const auto start = Clock::now();
     const camcalib::CalibrationResult result = camcalib::calibrate(views, co);
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    m.seconds = std::min(m.seconds, seconds);
+    if (seconds < m.seconds) {
+      m.seconds = seconds;
+      m.cpu_seconds = process_cpu_seconds() - cpu_start;
+    }
     m.ok = result.ok();
     m.rms_px = result.rms_px;
     m.iterations = result.iterations;
+    m.outliers = result.num_outliers;
     const camcalib::CameraParams& p = result.camera.params();
     const int index[9] = {camcalib::kFx, camcalib::kFy, camcalib::kCx, camcalib::kCy,
                           camcalib::kK1, camcalib::kK2, camcalib::kK3, camcalib::kP1,
@@ -142,6 +159,7 @@ Measurement run_opencv(const BenchOptions& options, const std::vector<camcalib::
   for (int r = 0; r < repeat; ++r) {
     cv::Mat K, dist;
     std::vector<cv::Mat> rvecs, tvecs;
+    const double cpu_start = process_cpu_seconds();
     const auto start = Clock::now();
     try {
       m.rms_px = cv::calibrateCamera(object, image, cv::Size(1280, 960), K, dist, rvecs, tvecs,
@@ -150,7 +168,11 @@ Measurement run_opencv(const BenchOptions& options, const std::vector<camcalib::
       set_message(&m, e.what());
       return m;
     }
-    m.seconds = std::min(m.seconds, std::chrono::duration<double>(Clock::now() - start).count());
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    if (seconds < m.seconds) {
+      m.seconds = seconds;
+      m.cpu_seconds = process_cpu_seconds() - cpu_start;
+    }
     const double p[9] = {K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2),
                          K.at<double>(1, 2), dist.at<double>(0), dist.at<double>(1),
                          dist.at<double>(4), dist.at<double>(2), dist.at<double>(3)};
@@ -261,6 +283,32 @@ double max_relative_difference(const Measurement& a, const Measurement& b) {
   return worst;
 }
 
+// Writes the views as grid-format corner files (docs/formats.md: "rows,cols", then
+// "row,col,u,v"), 4 decimals as a detector would write them, for timing calib_app.
+int write_corner_files(const BenchOptions& options) {
+  const std::vector<camcalib::View> views = make_views(options, options.write_corners_views);
+  for (size_t v = 0; v < views.size(); ++v) {
+    char path[4096];
+    std::snprintf(path, sizeof(path), "%s/view%05zu.txt", options.write_corners_dir.c_str(), v);
+    std::FILE* out = std::fopen(path, "w");
+    if (out == nullptr) {
+      std::fprintf(stderr, "calib_bench: cannot write %s\n", path);
+      return 1;
+    }
+    std::fprintf(out, "8,11\n");
+    for (size_t k = 0; k < views[v].board_points.size(); ++k) {
+      // Board points are (col, row) in squares (square = 1).
+      std::fprintf(out, "%d,%d,%.4f,%.4f\n", static_cast<int>(views[v].board_points[k].y()),
+                   static_cast<int>(views[v].board_points[k].x()), views[v].image_points[k].x(),
+                   views[v].image_points[k].y());
+    }
+    std::fclose(out);
+  }
+  std::fprintf(stderr, "wrote %zu corner files to %s\n", views.size(),
+               options.write_corners_dir.c_str());
+  return 0;
+}
+
 std::vector<int> parse_sizes(const std::string& text) {
   std::vector<int> sizes;
   std::stringstream in(text);
@@ -289,7 +337,9 @@ void usage() {
       "  --repeat N               best of N runs (default 3; OpenCV only below 100 views)\n"
       "  --seed S                 scene seed (default 6)\n"
       "  --noise PX               pixel noise sigma (default 0.3)\n"
-      "  --no-fork                run in this process (for profilers); memory is cumulative\n");
+      "  --no-fork                run in this process (for profilers); memory is cumulative\n"
+      "  --write-corners DIR N    write N views as grid corner files to DIR (existing) and\n"
+      "                           exit, to time calib_app --corners DIR\n");
 }
 
 }  // namespace
@@ -325,6 +375,9 @@ int main(int argc, char** argv) {
       options.noise_px = std::atof(value().c_str());
     } else if (arg == "--no-fork") {
       options.fork_children = false;
+    } else if (arg == "--write-corners") {
+      options.write_corners_dir = value();
+      options.write_corners_views = std::atoi(value().c_str());
     } else if (arg == "--help" || arg == "-h") {
       usage();
       return 0;
@@ -334,6 +387,8 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+
+  if (!options.write_corners_dir.empty()) return write_corner_files(options);
 
   struct Row {
     int requested = 0;
@@ -367,39 +422,51 @@ int main(int argc, char** argv) {
 
   const bool any_loose = std::any_of(rows.begin(), rows.end(),
                                      [](const Row& r) { return r.loose.ran; });
-  std::printf("\n| views | corners | camcalib | per view | OpenCV | speed-up | camcalib RMS px "
-              "| OpenCV RMS px | RMS diff px | max rel. param diff |%s camcalib peak MB | "
-              "OpenCV peak MB |\n",
-              any_loose ? " OpenCV, 30 it. | RMS px (30 it.) |" : "");
-  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|%s---:|---:|\n",
-              any_loose ? "---:|---:|" : "");
+  std::string header =
+      "| views | corners | camcalib | camcalib CPU | per view | OpenCV | OpenCV CPU | speed-up "
+      "| speed-up CPU | camcalib RMS px | OpenCV RMS px | RMS diff px | max rel. param diff "
+      "| outliers |";
+  std::string rule = "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|";
+  if (any_loose) {
+    header += " OpenCV 30 it. | RMS px 30 it. |";
+    rule += "---:|---:|";
+  }
+  header += " camcalib peak MB | OpenCV peak MB |";
+  rule += "---:|---:|";
+  std::printf("\n%s\n%s\n", header.c_str(), rule.c_str());
   for (const Row& r : rows) {
     const Measurement& o = r.ours;
-    const bool cv = r.tight.ran && r.tight.ok;
-    std::printf("| %d | %d | %s | %s | %s | %s | %.9f | %s | %s | %s |", o.views, o.corners,
-                seconds_text(o.seconds).c_str(),
-                seconds_text(o.seconds / std::max(1, o.views)).c_str(),
-                cv ? seconds_text(r.tight.seconds).c_str() : "-",
-                cv ? (fixed(r.tight.seconds / o.seconds, 0) + "x").c_str() : "-", o.rms_px,
-                cv ? fixed(r.tight.rms_px, 9).c_str() : "-",
-                cv ? sci(std::abs(o.rms_px - r.tight.rms_px)).c_str() : "-",
-                cv ? sci(max_relative_difference(o, r.tight)).c_str() : "-");
+    const Measurement& t = r.tight;
+    const bool cv = t.ran && t.ok;
+    auto or_dash = [](bool have, const std::string& text) { return have ? text : "-"; };
+    std::string line = "| " + std::to_string(o.views) + " | " + std::to_string(o.corners) +
+                       " | " + seconds_text(o.seconds) + " | " + seconds_text(o.cpu_seconds) +
+                       " | " + seconds_text(o.seconds / std::max(1, o.views)) + " | " +
+                       or_dash(cv, seconds_text(t.seconds)) + " | " +
+                       or_dash(cv, seconds_text(t.cpu_seconds)) + " | " +
+                       or_dash(cv, fixed(t.seconds / o.seconds, 0) + "x") + " | " +
+                       or_dash(cv, fixed(t.cpu_seconds / o.cpu_seconds, 0) + "x") + " | " +
+                       fixed(o.rms_px, 9) + " | " + or_dash(cv, fixed(t.rms_px, 9)) + " | " +
+                       or_dash(cv, sci(std::abs(o.rms_px - t.rms_px))) + " | " +
+                       or_dash(cv, sci(max_relative_difference(o, t))) + " | " +
+                       std::to_string(o.outliers) + " |";
     if (any_loose) {
       const bool lo = r.loose.ran && r.loose.ok;
-      std::printf(" %s | %s |", lo ? seconds_text(r.loose.seconds).c_str() : "-",
-                  lo ? fixed(r.loose.rms_px, 9).c_str() : "-");
+      line += " " + or_dash(lo, seconds_text(r.loose.seconds)) + " | " +
+              or_dash(lo, fixed(r.loose.rms_px, 9)) + " |";
     }
-    std::printf(" %s | %s |\n", mb_text(o.peak_rss_kb).c_str(),
-                r.tight.ran ? mb_text(std::max(r.tight.peak_rss_kb, r.loose.peak_rss_kb)).c_str()
-                            : "-");
+    line += " " + mb_text(o.peak_rss_kb) + " | " +
+            or_dash(t.ran, mb_text(std::max(t.peak_rss_kb, r.loose.peak_rss_kb))) + " |";
+    std::printf("%s\n", line.c_str());
   }
   std::printf(
-      "\ncamcalib: calibrate() with default options (k1 k2 k3 p1 p2, zero skew), %s thread(s),"
-      " including initialisation, refinement, standard deviations and residuals; best of %d.\n"
-      "OpenCV %s: cv::calibrateCamera, flags 0, TermCriteria(COUNT+EPS, 1000, DBL_EPSILON);"
-      " \"30 it.\": its default TermCriteria(COUNT+EPS, 30, DBL_EPSILON). 8x11 board, noise"
-      " %.2f px, seed %u, float-rounded observations given to both. Peak MB: the child"
-      " process's peak RSS (scene included).\n",
+      "\ncamcalib: calibrate() with default options (k1 k2 k3 p1 p2, zero skew, outlier"
+      " rejection on), %s thread(s), including initialisation, refinement, standard deviations"
+      " and residuals; best of %d. OpenCV %s: cv::calibrateCamera, flags 0,"
+      " TermCriteria(COUNT+EPS, 1000, DBL_EPSILON); \"30 it.\": its default"
+      " TermCriteria(COUNT+EPS, 30, DBL_EPSILON). CPU: user + system time of all threads."
+      " 8x11 board, noise %.2f px, seed %u, float-rounded observations given to both. Peak MB:"
+      " the child process's peak RSS (scene included). Outliers: points camcalib rejected.\n",
       options.threads > 0 ? std::to_string(options.threads).c_str() : "all", options.repeat,
       CV_VERSION, options.noise_px, options.seed);
   return all_ok ? 0 : 1;
