@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -284,7 +285,8 @@ InputViews load_corner_views(const AppOptions& options) {
   input.errors = std::move(dir.errors);
   input.warnings = std::move(dir.warnings);
   for (const std::string& note : dir.notes) {
-    input.notes.push_back(options.corners_dir + "/" + note);
+    // Notes are "name: why"; show them with the directory, as the errors are.
+    input.notes.push_back((std::filesystem::path(options.corners_dir) / note).string());
   }
   return input;
 }

@@ -76,6 +76,15 @@ TEST(CornerIo, AcceptsCommentsMixedSeparatorsCrlfAndBlankLines) {
   EXPECT_EQ(r.view.board_points[2], Eigen::Vector2d(0, 1));
 }
 
+TEST(CornerIo, SkipsAUtf8ByteOrderMark) {
+  const CornerFileResult r = parse_corner_text("bom.txt", "\xEF\xBB\xBF" "2,2\n0,0,1,1\n0,1,2,2\n"
+                                                          "1,0,3,3\n1,1,4,4\n");
+  ASSERT_TRUE(r.ok()) << r.error->to_string();
+  EXPECT_EQ(r.rows, 2);
+  // Only at the start of the file: elsewhere it is junk.
+  EXPECT_FALSE(parse_corner_text("bom.txt", "2,2\n\xEF\xBB\xBF" "0,0,1,1\n").ok());
+}
+
 TEST(CornerIo, MissingCornersAreAllowed) {
   const CornerFileResult r =
       parse_corner_text("partial.txt", "6,9\n0,0,1,1\n5,8,2,2\n3,4,3,3\n2,7,4,4\n");

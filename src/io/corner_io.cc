@@ -175,6 +175,8 @@ CornerFileResult parse_corner_text(const std::string& file_name, const std::stri
   int line_number = 0;
   std::size_t pos = 0;
   const std::size_t size = text.size();
+  // A UTF-8 byte order mark, which Windows editors put at the start of text files.
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) pos = 3;
   while (pos < size) {
     const char* begin = text.data() + pos;
     const void* newline = std::memchr(begin, '\n', size - pos);
