@@ -20,4 +20,5 @@ target_include_directories(camcalib PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(camcalib PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE Threads::Threads)
 target_compile_options(camcalib PRIVATE ${CAMCALIB_WARNINGS})
-set_target_properties(camcalib PROPERTIES EXPORT_NAME camcalib VERSION ${PROJECT_VERSION})
+set_target_properties(camcalib PROPERTIES EXPORT_NAME camcalib VERSION ${PROJECT_VERSION}
+                      SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -29,21 +29,23 @@ struct View {
   std::vector<Eigen::Vector2d> image_points;  ///< (u, v) pixels, same order and size.
 };
 
-/// Which parameters are estimated; the flags mirror cv::calibrateCamera's.
+/// Which parameters are estimated and how; the flags mirror cv::calibrateCamera's.
+/// Views needed: 2 (zero skew), 3 (free skew), 1 with a known principal point
+/// (fix_principal_point, zero skew) or an initial guess.
 struct CalibrationOptions {
   bool estimate_skew = false;  ///< Free skew needs 3 views (zero skew: 2).
-  // Distortion coefficients to estimate; the others stay 0 (or at the guess's value).
+  /// Distortion coefficients to estimate; the others stay 0 (or at the guess's value).
   bool estimate_k1 = true;
-  bool estimate_k2 = true;
-  bool estimate_k3 = true;
-  bool estimate_p1 = true;
-  bool estimate_p2 = true;
+  bool estimate_k2 = true;  ///< See estimate_k1.
+  bool estimate_k3 = true;  ///< See estimate_k1.
+  bool estimate_p1 = true;  ///< See estimate_k1.
+  bool estimate_p2 = true;  ///< See estimate_k1.
   /// Hold (cx, cy): at the guess if given, else at the image centre
   /// ((width - 1) / 2, (height - 1) / 2), which needs the image size.
   bool fix_principal_point = false;
   /// Hold fx / fy: at the guess's ratio if given, else at `aspect_ratio`.
   bool fix_aspect_ratio = false;
-  double aspect_ratio = 1.0;
+  double aspect_ratio = 1.0;  ///< fx / fy (dimensionless) for fix_aspect_ratio.
   /// Hold fx and fy at the guess's values (needs `initial_guess`).
   bool fix_focal_length = false;
   /// Start the refinement from this camera instead of the closed form (like
@@ -53,30 +55,34 @@ struct CalibrationOptions {
   int image_width = 0;
   int image_height = 0;
 
-  // Outliers (docs/method.md, "Outliers"): a robust first solve (Huber loss at
-  // `huber_threshold` robust sigmas), then every point whose residual norm exceeds
-  // `outlier_threshold` robust sigmas is rejected, and a plain least-squares solve on the
-  // inliers gives the result, so that on clean data it is the maximum-likelihood one.
-  // The robust sigma is the per-axis noise estimated from the median residual norm
-  // (median |r| / sqrt(2 ln 2) for Gaussian noise).
+  /// Outliers (docs/method.md, "Outliers"): robust first solves (Huber weights at
+  /// `huber_threshold` robust sigmas), then every point whose residual norm exceeds
+  /// `outlier_threshold` robust sigmas is rejected, and a plain least-squares solve on the
+  /// inliers gives the result, so that on clean data it is the maximum-likelihood one.
+  /// The robust sigma is the per-axis noise estimated from the median residual norm
+  /// (median |r| / sqrt(2 ln 2) for Gaussian noise), never below 0.01 px.
   bool reject_outliers = true;
-  double outlier_threshold = 5.0;
-  double huber_threshold = 3.0;
+  double outlier_threshold = 5.0;  ///< In robust sigmas.
+  double huber_threshold = 3.0;    ///< In robust sigmas.
   /// A view is dropped (with a warning) when more than this fraction of its points
   /// are outliers.
   double max_outlier_fraction = 0.5;
 
   // Solver.
   int max_iterations = 100;
-  int num_threads = 0;  ///< 0: all hardware threads.
+  /// 0: all hardware threads. Results with more than one thread may differ between runs
+  /// in the last digits (about 1e-12 relative): Ceres sums in thread order. Use 1 for
+  /// bit-reproducible results.
+  int num_threads = 0;
   /// Ceres' relative tolerances; tight enough that two correct solvers agree to 1e-6.
   double function_tolerance = 1e-15;
   double gradient_tolerance = 1e-14;
   double parameter_tolerance = 1e-12;
 };
 
+/// The outcome of calibrate(); every failure comes with a message saying what to change.
 enum class Status {
-  kSuccess = 0,
+  kSuccess = 0,        ///< Calibrated; every field of the result is valid.
   kInvalidInput,       ///< Non-finite or mismatched points, bad options.
   kTooFewViews,        ///< Fewer usable views than the model needs.
   kTooFewPoints,       ///< Views with fewer than 4 points (too few usable views remain).
@@ -98,7 +104,9 @@ struct ViewResult {
   std::string name;
   bool used = false;        ///< False when the view was rejected (see `problem`).
   std::string problem;      ///< Why the view was rejected, empty when used.
-  SE3 T_cam_board;          ///< Board to camera; valid when used.
+  /// Board to camera, translation in board units (those of View::board_points); valid
+  /// when used.
+  SE3 T_cam_board;
   int num_points = 0;        ///< All points of the view, outliers included.
   int num_outliers = 0;      ///< Points rejected as outliers.
   double rms_px = 0.0;       ///< Per point, over this view's inliers.
@@ -109,6 +117,8 @@ struct ViewResult {
   std::vector<int> outlier_indices;
 };
 
+/// What calibrate() found. On failure, `status`, `message`, `warnings` and the per-view
+/// `name`/`problem` are valid; the numbers hold whatever stage was reached (always finite).
 struct CalibrationResult {
   Status status = Status::kInvalidInput;
   /// What went wrong and what to change; a summary on success.
@@ -130,7 +140,8 @@ struct CalibrationResult {
   /// Which of the ten camera parameters were estimated (the rest were held).
   std::array<bool, kNumCameraParams> estimated{};
   /// Standard deviation of each parameter from the covariance
-  /// sigma^2 (J^T J)^-1 with sigma^2 = SSR / (2 N - p); 0 for held parameters.
+  /// sigma^2 (J^T J)^-1 with sigma^2 = SSR / (2 N - p); 0 for held parameters. Units:
+  /// pixels for fx, fy, cx, cy, skew; dimensionless for k1 k2 k3 p1 p2.
   CameraParams std_dev = CameraParams::Zero();
   /// Covariance of the ten camera parameters (poses eliminated), zero rows for held ones.
   Eigen::Matrix<double, kNumCameraParams, kNumCameraParams> covariance =
@@ -149,7 +160,8 @@ struct CalibrationResult {
   std::vector<std::string> estimated_names() const;
 };
 
-/// Calibrates one camera from views of a planar target. Never throws on bad data.
+/// Calibrates one camera from views of a planar target. Never throws on bad data and never
+/// returns NaN. Reentrant: calls from several threads on different data are independent.
 CalibrationResult calibrate(const std::vector<View>& views,
                             const CalibrationOptions& options = {});
 

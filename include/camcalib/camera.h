@@ -94,10 +94,12 @@ Eigen::Vector2d distort_point(const CameraParams& params, const Eigen::Vector2d&
                               Eigen::Matrix2d* J_xy = nullptr,
                               Eigen::Matrix<double, 2, 5>* J_dist = nullptr);
 
-/// Projects a camera-frame point to a pixel with analytic Jacobians. Returns false (and
-/// leaves the outputs untouched) when the point is not in front of the camera (Z <= 0)
-/// or is not finite. `J_params` (2x10, row-major order of CameraParam columns) and
-/// `J_point` (2x3) are written only when not null.
+/// Projects a camera-frame point (any length unit) to a pixel, with analytic Jacobians.
+/// Returns false, and leaves every output untouched, when the point is not in front of
+/// the camera (Z <= 0) or is not finite. `J_params` (2x10, its columns in CameraParam
+/// order) and `J_point` (2x3, pixels per unit of P_cam) are written only when not null.
+/// Note the order: here J_params comes before J_point; Camera::project() takes J_point
+/// first, since SLAM code asks for it far more often.
 bool project_point(const CameraParams& params, const Eigen::Vector3d& p_cam,
                    Eigen::Vector2d* pixel,
                    Eigen::Matrix<double, 2, kNumCameraParams>* J_params = nullptr,
@@ -111,17 +113,23 @@ struct UndistortResult {
 };
 
 /// Inverts the distortion: finds (x, y) with distort(x, y) = x_d by Gauss-Newton on the
-/// analytic 2x2 Jacobian, with step halving. Converged when the residual is below
-/// `tolerance` (normalised units, 1e-12 by default, about 1e-9 px for f = 1000). On
-/// failure (`converged == false`: non-finite input, singular Jacobian or no progress in
-/// `max_iterations`), `*xy` holds the best point found.
+/// analytic 2x2 Jacobian, with step halving, starting from x_d. Converged when the
+/// residual is below `tolerance * max(1, |x_d|)` (normalised units; 1e-12 by default,
+/// about 1e-9 px for f = 1000). On failure (`converged == false`: non-finite input,
+/// singular Jacobian or no progress in `max_iterations`), `*xy` holds the best point found,
+/// which is finite unless x_d was not. Beyond the radius where the radial polynomial
+/// folds over (strong barrel distortion far outside the image) a distorted point can have
+/// two preimages; the one found is the one Gauss-Newton reaches from x_d.
 UndistortResult undistort_point(const CameraParams& params, const Eigen::Vector2d& xy_d,
                                 Eigen::Vector2d* xy, int max_iterations = 50,
                                 double tolerance = 1e-12);
 
 /// A calibrated camera: pinhole + skew + Brown-Conrady, with the image size when known.
-/// Cheap to copy (11 doubles and two ints), never allocates, and every const method is
-/// safe to call from several threads at once.
+/// Cheap to copy (10 doubles and two ints), never allocates, and every const method is
+/// safe to call from several threads at once (mutable_params() and set_image_size() are
+/// not: do not call them while other threads read). A default-constructed Camera is a
+/// placeholder with fx = fy = 1 and everything else 0.
+/// Pixels follow OpenCV: the centre of the top-left pixel is (0, 0).
 class Camera {
  public:
   Camera() { params_.setZero(); params_[kFx] = params_[kFy] = 1.0; }
@@ -141,20 +149,24 @@ class Camera {
   int image_height() const { return image_height_; }
   void set_image_size(int width, int height) { image_width_ = width; image_height_ = height; }
 
-  /// Camera-frame point -> pixel; see project_point(). False when Z <= 0.
+  /// Camera-frame point -> pixel; see project_point(). False, outputs untouched, when
+  /// Z <= 0 or the point is not finite. J_point is 2x3, J_params 2x10 (CameraParam order).
   bool project(const Eigen::Vector3d& p_cam, Eigen::Vector2d* pixel,
                Eigen::Matrix<double, 2, 3>* J_point = nullptr,
                Eigen::Matrix<double, 2, kNumCameraParams>* J_params = nullptr) const {
     return project_point(params_, p_cam, pixel, J_params, J_point);
   }
-  /// Pixel -> unit bearing in the camera frame (Z > 0). False when undistortion fails.
+  /// Pixel -> unit bearing in the camera frame (Z > 0). False, `*bearing` untouched, when
+  /// undistortion fails (fx or fy zero, non-finite pixel, no preimage).
   bool unproject(const Eigen::Vector2d& pixel, Eigen::Vector3d* bearing) const;
-  /// Pixel -> normalised undistorted coordinates (x, y) = (X/Z, Y/Z). False on failure.
+  /// Pixel -> normalised undistorted coordinates (x, y) = (X/Z, Y/Z). False on failure,
+  /// with `*xy` then holding undistort_point()'s best guess (or untouched if fx, fy = 0).
   bool pixel_to_normalised(const Eigen::Vector2d& pixel, Eigen::Vector2d* xy) const;
   /// Distorted pixel -> the pixel an ideal (distortion-free) camera with the same
   /// intrinsics would see. False on failure.
   bool undistort_pixel(const Eigen::Vector2d& pixel, Eigen::Vector2d* undistorted) const;
-  /// Ideal pixel -> distorted pixel (inverse of undistort_pixel()).
+  /// Ideal pixel -> distorted pixel (inverse of undistort_pixel()). Needs fx, fy != 0
+  /// (a calibrated camera); with fx or fy zero the result is not finite.
   Eigen::Vector2d distort_pixel(const Eigen::Vector2d& undistorted) const;
 
  private:

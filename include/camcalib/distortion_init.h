@@ -11,7 +11,7 @@
 
 namespace camcalib {
 
-/// One view's data for the linear distortion solve.
+/// One view's data for the linear distortion solve; the pointers must outlive the call.
 struct DistortionInitView {
   const std::vector<Eigen::Vector2d>* board_points = nullptr;
   const std::vector<Eigen::Vector2d>* image_points = nullptr;

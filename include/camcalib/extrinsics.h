@@ -9,7 +9,9 @@ namespace camcalib {
 
 /// T_cam_board from H = lambda K [r1 r2 t]: lambda is the mean of 1/|K^-1 h1| and
 /// 1/|K^-1 h2|, its sign puts the board in front of the camera (t_z > 0), and R is the
-/// rotation nearest [r1 r2 r1 x r2] in the Frobenius norm (SVD, det = +1).
+/// rotation nearest [r1 r2 r1 x r2] in the Frobenius norm (SVD, det = +1). K must be
+/// invertible and H a homography of a visible board (as from estimate_homography); for a
+/// degenerate H the result is meaningless (and may be non-finite): calibrate() checks.
 SE3 pose_from_homography(const Eigen::Matrix3d& K, const Eigen::Matrix3d& H);
 
 }  // namespace camcalib

@@ -35,14 +35,15 @@ class SE3 {
   SE3() : q_(Eigen::Quaterniond::Identity()), t_(Eigen::Vector3d::Zero()) {}
   /// `q` is normalised.
   SE3(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) : q_(q.normalized()), t_(t) {}
-  /// `R` must be a rotation matrix.
+  /// `R` must be a rotation matrix (orthonormal, det +1); otherwise the result is undefined.
   SE3(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) : q_(R), t_(t) { q_.normalize(); }
 
   /// From an OpenCV rvec (angle-axis, radians) and tvec.
   static SE3 from_rvec_tvec(const Eigen::Vector3d& rvec, const Eigen::Vector3d& tvec) {
     return SE3(so3_exp(rvec), tvec);
   }
-  /// From the 7-vector parameter block [qx qy qz qw tx ty tz].
+  /// From the 7-vector parameter block [qx qy qz qw tx ty tz] (7 doubles; q is
+  /// normalised, and must not be zero).
   static SE3 from_parameters(const double* parameters);
   /// Writes the 7-vector parameter block [qx qy qz qw tx ty tz].
   void to_parameters(double* parameters) const;
@@ -51,7 +52,9 @@ class SE3 {
   Vector6d log() const;
   static Eigen::Matrix4d hat(const Vector6d& xi);
 
+  /// Composition: (T_a_b * T_b_c) = T_a_c.
   SE3 operator*(const SE3& other) const { return SE3(q_ * other.q_, q_ * other.t_ + t_); }
+  /// Action on a point: p_a = T_a_b * p_b.
   Eigen::Vector3d operator*(const Eigen::Vector3d& p) const { return q_ * p + t_; }
   SE3 inverse() const {
     const Eigen::Quaterniond q_inv = q_.conjugate();
@@ -63,6 +66,7 @@ class SE3 {
   const Eigen::Vector3d& translation() const { return t_; }
   /// Rotation as an OpenCV rvec (angle-axis, radians, angle in [0, pi]).
   Eigen::Vector3d rvec() const { return so3_log(q_); }
+  /// The homogeneous 4x4 matrix [R t; 0 1].
   Eigen::Matrix4d matrix() const;
 
  private:
