@@ -159,6 +159,20 @@ double robust_sigma(const CameraParams& params, const std::vector<UsableView>& u
   return *middle / std::sqrt(2.0 * std::log(2.0));
 }
 
+// Number of inlier points whose residual norm exceeds `threshold` px (or is not finite).
+int count_above(const CameraParams& params, const std::vector<UsableView>& usable,
+                const std::vector<View>& views, double threshold) {
+  int n = 0;
+  std::vector<Eigen::Vector2d> residuals;
+  for (const auto& u : usable) {
+    view_ssr(params, u, views[u.index], &residuals);
+    for (size_t i = 0; i < residuals.size(); ++i) {
+      if (u.inlier[i] && !(residuals[i].norm() <= threshold)) ++n;
+    }
+  }
+  return n;
+}
+
 // The Ceres problem of the joint refinement, built once: one residual block per view
 // (ViewReprojectionCost), an SE(3) manifold per pose, the camera's free directions as a
 // linear subspace. Per-point weights change between solves: Huber weights for the
@@ -197,6 +211,9 @@ class Refinement {
     // The reduced camera system is 10 x 10 at most: dense.
     solver_options_.linear_solver_type = ceres::DENSE_SCHUR;
     solver_options_.max_num_iterations = options.max_iterations;
+    // The closed form (or the previous pass) starts close to the minimum: begin with
+    // nearly Gauss-Newton steps instead of Ceres' cautious 1e4.
+    solver_options_.initial_trust_region_radius = 1e8;
     solver_options_.num_threads =
         options.num_threads > 0 ? options.num_threads
                                 : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -526,75 +543,86 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
   // every point rejected against a zero sigma.
   constexpr double kMinRobustSigmaPx = 0.01;
   Refinement refinement(views, basis, options, &usable, &params);
+  auto record = [&result](const ceres::Solver::Summary& summary) {
+    result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+    result.converged = summary.termination_type == ceres::CONVERGENCE;
+    result.solver_message = summary.message;
+  };
+  // Least squares first: on data without outliers (the common case) its result is the
+  // answer, and every further solve costs a Ceres preprocessing pass (the whole Jacobian
+  // is allocated again) and a few iterations over all points.
+  record(refinement.solve(true));
   if (options.reject_outliers) {
-    // Robust passes (IRLS with Huber weights): the first scale comes from the initial
-    // residuals, which overstate the noise; each later one from the previous pass.
-    for (int pass = 0; pass < 3; ++pass) {
-      const double sigma = std::max(robust_sigma(params, usable, views), kMinRobustSigmaPx);
-      set_huber_weights(params, usable, views, options.huber_threshold * sigma, &refinement);
-      refinement.solve(false);
+    double sigma = std::max(robust_sigma(params, usable, views), kMinRobustSigmaPx);
+    int above = count_above(params, usable, views, options.outlier_threshold * sigma);
+    // Many outliers may have pulled the least-squares fit (and hidden among the inliers):
+    // robust passes (IRLS with Huber weights, each scale from the previous pass) then
+    // separate them. A few (Gaussian noise alone puts 3.7e-6 of the points beyond 5
+    // sigma) are simply removed below.
+    constexpr double kRobustPassesAboveFraction = 1e-3;
+    const bool robust = above > kRobustPassesAboveFraction * count_inliers(usable);
+    if (robust) {
+      for (int pass = 0; pass < 3; ++pass) {
+        set_huber_weights(params, usable, views, options.huber_threshold * sigma, &refinement);
+        refinement.solve(false);
+        sigma = std::max(robust_sigma(params, usable, views), kMinRobustSigmaPx);
+      }
+      above = count_above(params, usable, views, options.outlier_threshold * sigma);
     }
-    const double sigma = std::max(robust_sigma(params, usable, views), kMinRobustSigmaPx);
     result.robust_sigma_px = sigma;
-    const double threshold = options.outlier_threshold * sigma;
-    std::vector<Eigen::Vector2d> residuals;
-    int dropped_outliers = 0;
-    std::vector<char> keep(usable.size(), 1);
-    for (size_t v = 0; v < usable.size(); ++v) {
-      UsableView& u = usable[v];
-      const View& view = views[u.index];
-      view_ssr(params, u, view, &residuals);
-      std::vector<double>& w = refinement.sqrt_weights(v);
-      int outliers = 0;
-      for (size_t i = 0; i < residuals.size(); ++i) {
-        // A NaN residual (never expected) counts as an outlier, not as an inlier.
-        const bool inlier = residuals[i].norm() <= threshold;
-        u.inlier[i] = inlier ? 1 : 0;
-        w[i] = inlier ? 1.0 : 0.0;
-        if (!inlier) ++outliers;
-      }
-      const int inliers = static_cast<int>(residuals.size()) - outliers;
-      if (outliers > options.max_outlier_fraction * static_cast<double>(residuals.size()) ||
-          inliers < 4) {
-        ViewResult& vr = result.views[u.index];
-        vr.problem = std::to_string(outliers) + " of its " + std::to_string(residuals.size()) +
-                     " points are outliers (residual above " + format_px(threshold) +
-                     " px); dropped";
-        vr.num_outliers = outliers;
-        for (size_t i = 0; i < u.inlier.size(); ++i) {
-          if (!u.inlier[i]) vr.outlier_indices.push_back(static_cast<int>(i));
+    // With no point beyond the threshold after plain least squares, that fit is final.
+    if (above > 0 || robust) {
+      const double threshold = options.outlier_threshold * sigma;
+      std::vector<Eigen::Vector2d> residuals;
+      std::vector<char> keep(usable.size(), 1);
+      for (size_t v = 0; v < usable.size(); ++v) {
+        UsableView& u = usable[v];
+        const View& view = views[u.index];
+        view_ssr(params, u, view, &residuals);
+        std::vector<double>& w = refinement.sqrt_weights(v);
+        int outliers = 0;
+        for (size_t i = 0; i < residuals.size(); ++i) {
+          // A NaN residual (never expected) counts as an outlier, not as an inlier.
+          const bool inlier = residuals[i].norm() <= threshold;
+          u.inlier[i] = inlier ? 1 : 0;
+          w[i] = inlier ? 1.0 : 0.0;
+          if (!inlier) ++outliers;
         }
-        dropped_outliers += outliers;
-        result.warnings.push_back(view_label(view, u.index) + " dropped: " + vr.problem);
-        refinement.drop_view(v);
-        keep[v] = 0;
+        const int inliers = static_cast<int>(residuals.size()) - outliers;
+        if (outliers > options.max_outlier_fraction * static_cast<double>(residuals.size()) ||
+            inliers < 4) {
+          ViewResult& vr = result.views[u.index];
+          vr.problem = std::to_string(outliers) + " of its " +
+                       std::to_string(residuals.size()) + " points are outliers (residual above " +
+                       format_px(threshold) + " px); dropped";
+          vr.num_outliers = outliers;
+          for (size_t i = 0; i < u.inlier.size(); ++i) {
+            if (!u.inlier[i]) vr.outlier_indices.push_back(static_cast<int>(i));
+          }
+          result.num_outliers += outliers;
+          result.warnings.push_back(view_label(view, u.index) + " dropped: " + vr.problem);
+          refinement.drop_view(v);
+          keep[v] = 0;
+        }
       }
+      const int remaining = static_cast<int>(std::count(keep.begin(), keep.end(), 1));
+      if (remaining < needed_views) {
+        result.num_used_views = remaining;
+        return fail(std::move(result), Status::kTooFewViews,
+                    std::to_string(remaining) + " views remain after dropping views whose "
+                    "points are mostly outliers; this model needs at least " +
+                        std::to_string(needed_views) + ". Check the corner files, or turn "
+                        "outlier rejection off.", start);
+      }
+      // The plain least-squares fit on the inliers, warm-started.
+      record(refinement.solve(true));
+      // Dropped views leave the list (their poses were held).
+      std::vector<UsableView> kept;
+      for (size_t v = 0; v < usable.size(); ++v) {
+        if (keep[v]) kept.push_back(std::move(usable[v]));
+      }
+      usable = std::move(kept);
     }
-    result.num_outliers = dropped_outliers;
-    const int remaining = static_cast<int>(std::count(keep.begin(), keep.end(), 1));
-    if (remaining < needed_views) {
-      result.num_used_views = remaining;
-      return fail(std::move(result), Status::kTooFewViews,
-                  std::to_string(remaining) + " views remain after dropping views whose "
-                  "points are mostly outliers; this model needs at least " +
-                      std::to_string(needed_views) + ". Check the corner files, or turn "
-                      "outlier rejection off.", start);
-    }
-    const ceres::Solver::Summary summary = refinement.solve(true);
-    result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
-    result.converged = summary.termination_type == ceres::CONVERGENCE;
-    result.solver_message = summary.message;
-    // Dropped views leave the list (their poses were held).
-    std::vector<UsableView> kept;
-    for (size_t v = 0; v < usable.size(); ++v) {
-      if (keep[v]) kept.push_back(std::move(usable[v]));
-    }
-    usable = std::move(kept);
-  } else {
-    const ceres::Solver::Summary summary = refinement.solve(true);
-    result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
-    result.converged = summary.termination_type == ceres::CONVERGENCE;
-    result.solver_message = summary.message;
   }
   result.num_used_views = static_cast<int>(usable.size());
   result.camera = Camera(params, options.image_width, options.image_height);

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include <Eigen/Dense>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 
 namespace camcalib {
 namespace {
@@ -139,20 +139,29 @@ HomographyResult estimate_homography(const std::vector<Eigen::Vector2d>& board_p
   }
 
   // DLT: two rows per correspondence, h = right singular vector of the smallest
-  // singular value (Zhang 2000, Appendix A).
-  Eigen::MatrixXd A(2 * n, 9);
+  // singular value (Zhang 2000, Appendix A), found as the eigenvector of the smallest
+  // eigenvalue of the 9x9 A^T A: after Hartley normalisation A is well conditioned, so
+  // squaring it costs no accuracy the geometric refinement does not restore, and it is
+  // far cheaper than an SVD of the 2n x 9 matrix.
+  Eigen::Matrix<double, 9, 9> AtA = Eigen::Matrix<double, 9, 9>::Zero();
   for (size_t i = 0; i < n; ++i) {
     const double X = from[i].x(), Y = from[i].y(), u = to[i].x(), v = to[i].y();
-    A.row(2 * i) << X, Y, 1.0, 0.0, 0.0, 0.0, -u * X, -u * Y, -u;
-    A.row(2 * i + 1) << 0.0, 0.0, 0.0, X, Y, 1.0, -v * X, -v * Y, -v;
+    Eigen::Matrix<double, 9, 1> r1, r2;
+    r1 << X, Y, 1.0, 0.0, 0.0, 0.0, -u * X, -u * Y, -u;
+    r2 << 0.0, 0.0, 0.0, X, Y, 1.0, -v * X, -v * Y, -v;
+    AtA.selfadjointView<Eigen::Lower>().rankUpdate(r1);
+    AtA.selfadjointView<Eigen::Lower>().rankUpdate(r2);
   }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
-  const Eigen::VectorXd& sv = svd.singularValues();
-  if (!(sv[7] > 1e-10 * sv[0])) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eigen(
+      AtA.selfadjointView<Eigen::Lower>());
+  const Eigen::Matrix<double, 9, 1>& lambda = eigen.eigenvalues();  // Ascending.
+  // The null space must be one-dimensional: the second smallest singular value well
+  // above zero (1e-7 of the largest; squared here).
+  if (eigen.info() != Eigen::Success || !(lambda[1] > 1e-14 * lambda[8])) {
     result.problem = "its points do not determine a homography (degenerate configuration)";
     return result;
   }
-  const Eigen::Matrix<double, 9, 1> h = svd.matrixV().col(8);
+  const Eigen::Matrix<double, 9, 1> h = eigen.eigenvectors().col(0);
   Eigen::Matrix3d H_normalised;
   H_normalised << h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8];
   if (refine_iterations > 0) refine_geometric(from, to, refine_iterations, &H_normalised);
