@@ -186,8 +186,9 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                "Hold fx/fy at the guess's ratio, or at 1");
   model->add_flag("--fix-focal", options->fix_focal,
                "Hold fx and fy at the guess's values (needs --initial-guess)");
-  model->add_flag("--keep-outliers", options->keep_outliers,
-               "Fit every point; by default points far from the robust fit are rejected");
+  model->add_flag("--no-outlier-rejection,--keep-outliers", options->keep_outliers,
+               "Fit every point; by default points beyond 5 robust sigmas of the fit are "
+               "rejected (docs/method.md)");
   model->add_option("--threads", options->threads, "Solver threads, 0 for all cores")
       ->type_name("N")
       ->capture_default_str()

@@ -142,7 +142,7 @@ TEST(CalibApp, KeepOutliersFitsEveryPointLikeOpenCv) {
   TempDir tmp;
   const std::string out = tmp.file("camera.json");
   const RunResult run = run_app(
-      tmp, args_with({"--corners", kData, "--keep-outliers", "--output", out}, kDataArgs));
+      tmp, args_with({"--corners", kData, "--no-outlier-rejection", "--output", out}, kDataArgs));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const Json j = Json::parse(read_text(out));
   EXPECT_EQ(j["points"], 702);
