@@ -6,6 +6,8 @@ add_library(camcalib_io
   file_util.cc
   detect.cc
   undistort.cc
+  report.cc
+  undistort_dir.cc
 )
 add_library(camcalib::io ALIAS camcalib_io)
 target_include_directories(camcalib_io PUBLIC

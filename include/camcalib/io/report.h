@@ -1,0 +1,106 @@
+// The calibration report: PNG pictures of what the calibration found and an index.html
+// that shows them with the parameter table (docs/calib_app.md, "The report").
+//
+//   camcalib::ReportOptions options;
+//   options.image_files = found.files;     // from detect_corners_in_dir(): the worst view
+//   camcalib::IoStatus status = camcalib::write_report("report/", views, result, options);
+//
+// Each picture has its own function returning a cv::Mat (8-bit BGR), so that it can be
+// looked at or tested alone; write_report() only calls them and writes the files. Where
+// the result's camera has no image size (corner files without --image-size), the frame is
+// estimated from the corners and the principal point, and the pictures say so.
+//
+// Outliers (the points calibrate() rejected) are drawn as crosses everywhere, never as
+// the dots of the inliers, and counted per view.
+//
+// Nothing here throws; OpenCV failures come back as IoStatus errors.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "camcalib/calibrate.h"
+#include "camcalib/camera.h"
+#include "camcalib/io/io_error.h"
+
+namespace camcalib {
+
+struct ReportOptions {
+  std::string title = "Camera calibration";
+  /// Lines shown under the title, e.g. the input and the command line.
+  std::vector<std::string> notes;
+  /// The image of each view (parallel to the views); empty: no worst-view picture.
+  std::vector<std::string> image_files;
+  /// Grid of the coverage picture: cells that no corner reached are shaded.
+  int coverage_cols = 16;
+  int coverage_rows = 12;
+};
+
+/// The picture files write_report() writes, in the order index.html shows them (the
+/// last, "worst_view.png", only with image files).
+const std::vector<std::string>& report_picture_names();
+
+/// The frame the pictures are drawn in: the camera's image size, or where that is 0, the
+/// smallest frame holding every corner and centred on the principal point.
+cv::Size report_image_size(const std::vector<View>& views, const CalibrationResult& result);
+
+/// Per-axis noise of the inlier residuals, sqrt(SSR / (2 N - p)) (the sigma of the
+/// covariance, calibrate.h); the radius of the 1-sigma circle of the residual picture.
+double residual_sigma_px(const CalibrationResult& result);
+
+/// Indices of the views whose RMS is above twice the median of the used views (those the
+/// summary marks with '!'); none with fewer than 3 used views.
+std::vector<int> flagged_views(const CalibrationResult& result);
+
+/// Every residual vector as a point coloured by view (outliers as crosses, those beyond
+/// the axes as arrows at the border), with the 1-sigma circle.
+cv::Mat draw_residuals(const CalibrationResult& result);
+
+/// Per-view RMS as horizontal bars with the outliers counted per view; flagged views
+/// (flagged_views()) in red, skipped views grey, the median as a dashed line.
+cv::Mat draw_view_rms(const CalibrationResult& result);
+
+/// Cells of a `cols` x `rows` grid over `image_size` that no corner of any view reached
+/// (outliers included: they were seen), row-major, true = not reached.
+std::vector<bool> uncovered_cells(const std::vector<View>& views, cv::Size image_size, int cols,
+                                  int rows);
+
+/// Every detected corner over the image frame, the cells no corner reached shaded.
+cv::Mat draw_coverage(const std::vector<View>& views, const CalibrationResult& result,
+                      cv::Size image_size, int cols = 16, int rows = 12);
+
+/// |distort_pixel(p) - p| over the image, in pixels: CV_64FC1 of `image_size`.
+cv::Mat distortion_displacement(const Camera& camera, cv::Size image_size);
+
+/// The displacement as a colour map with contour lines at 0.5, 1, 2, 5, 10, 20, 50, ... px
+/// and a colour bar.
+cv::Mat draw_distortion(const Camera& camera, cv::Size image_size);
+
+/// The boards in the camera frame seen from above: X to the right, Z (depth) up, in board
+/// units, with the camera's field of view.
+cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult& result);
+
+/// `image` (any 8-bit, 1 to 4 channels) with the view's detected corners (green circles),
+/// reprojected corners (red crosses), residuals magnified, outliers ringed in magenta.
+cv::Mat draw_view_corners(const cv::Mat& image, const View& view, const ViewResult& view_result,
+                          const Camera& camera);
+
+/// The index.html text for the pictures `pictures` (file names relative to it).
+std::string report_html(const std::vector<View>& views, const CalibrationResult& result,
+                        const ReportOptions& options, const std::vector<std::string>& pictures);
+
+/// Fails when `dir` cannot become the report directory: it is an existing non-directory,
+/// or its parent cannot be created or written. Creates the missing parents; leaves `dir`
+/// itself alone. For a check before hours of work.
+IoStatus check_report_dir(const std::string& dir);
+
+/// Writes the pictures and index.html into `dir` (created; an existing report there is
+/// replaced). Everything goes into a temporary directory next to `dir` that is renamed at
+/// the end, so that a failure leaves the old directory, or none, never a partial report.
+/// `views` are parallel to `result.views`. Needs a successful result.
+IoStatus write_report(const std::string& dir, const std::vector<View>& views,
+                      const CalibrationResult& result, const ReportOptions& options = {});
+
+}  // namespace camcalib

@@ -1,0 +1,65 @@
+// Undistortion of every image of a directory (calib_app undistort, docs/calib_app.md):
+//
+//   camcalib::CalibrationFile file = camcalib::read_calibration("camera.json");
+//   camcalib::UndistortDirOptions options;
+//   options.undistort.alpha = camcalib::kKeepAllPixels;
+//   camcalib::UndistortDirResult done =
+//       camcalib::undistort_images_in_dir(file.camera, "images/", "undistorted/", options);
+//
+// The maps are built once (build_undistort_maps()) and applied on several threads. Each
+// output file has the input's name and format (by its extension) and is replaced
+// atomically. Nothing here throws.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "camcalib/camera.h"
+#include "camcalib/io/detect.h"
+#include "camcalib/io/io_error.h"
+#include "camcalib/io/undistort.h"
+
+namespace camcalib {
+
+/// The image files of `dir` by extension (those detect_corners_in_dir() reads), in
+/// natural order, as file names. Other regular files go to `*ignored` if not null.
+/// False, with `*error` set, when the directory cannot be listed.
+bool list_image_files(const std::string& dir, std::vector<std::string>* names,
+                      std::vector<std::string>* ignored, IoError* error);
+
+struct UndistortDirOptions {
+  UndistortOptions undistort;  ///< alpha, interpolation, map type; new_size must be empty.
+  int num_threads = 0;         ///< 0: one per hardware thread.
+  /// Called once per image as it finishes, on the calling thread; `found` means written.
+  std::function<void(const DetectProgress&)> progress;
+};
+
+struct UndistortDirResult {
+  std::vector<std::string> written;  ///< Output paths, in natural order of the names.
+  /// The directory is unusable: it cannot be listed or holds no image, no image can be
+  /// read or none has the calibration's size, the output cannot be created or is the
+  /// input directory, the maps cannot be built.
+  std::vector<IoError> errors;
+  /// Images skipped: unreadable, of another size, or their output could not be written.
+  std::vector<IoError> warnings;
+  std::vector<std::string> notes;  ///< Files that are not images by their extension.
+  Intrinsics intrinsics;           ///< Of the undistorted images.
+  cv::Rect valid_roi;              ///< Their region of valid pixels.
+  cv::Size image_size;             ///< Of the images (and their undistorted copies).
+  int num_images = 0;
+  double seconds = 0.0;
+
+  bool ok() const { return errors.empty(); }
+};
+
+/// Writes an undistorted copy of every image of `in_dir` into `out_dir` (created). When
+/// the camera has no image size, the first readable image sets it; images of another size
+/// are skipped with a warning, since a calibration holds for one resolution.
+UndistortDirResult undistort_images_in_dir(const Camera& camera, const std::string& in_dir,
+                                           const std::string& out_dir,
+                                           const UndistortDirOptions& options = {});
+
+}  // namespace camcalib

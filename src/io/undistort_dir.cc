@@ -1,0 +1,271 @@
+// Undistortion of a directory of images (undistort_dir.h): one set of maps, images on a
+// few worker threads, progress reported on the calling thread.
+#include "camcalib/io/undistort_dir.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "camcalib/io/corner_io.h"
+#include "file_util.h"
+
+namespace camcalib {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The extensions detect_corners_in_dir() reads (detect.cc), so that the undistorted copies
+// are of the same images that were calibrated from.
+bool is_image_name(const std::string& name) {
+  static const char* const kExtensions[] = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff",
+                                            ".pgm", ".ppm",  ".pbm", ".pnm", ".webp", ".jp2"};
+  const std::string ext = detail::lower_extension(name);
+  return std::find_if(std::begin(kExtensions), std::end(kExtensions),
+                      [&](const char* e) { return ext == e; }) != std::end(kExtensions);
+}
+
+cv::Mat read_image(const std::string& path) {
+  try {
+    // IMREAD_UNCHANGED keeps 16-bit and grey images as they are; no EXIF rotation, as in
+    // detection, since the calibration is of the sensor's pixel grid.
+    return cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
+  } catch (const std::exception&) {
+    return cv::Mat();
+  }
+}
+
+enum class Outcome { kUnreadable, kWrongSize, kWriteFailed, kWritten };
+
+struct ImageJob {
+  Outcome outcome = Outcome::kUnreadable;
+  cv::Size size;
+  std::string message;  // For kWriteFailed.
+};
+
+ImageJob undistort_one(const std::string& in_path, const std::string& out_path,
+                       const UndistortMaps& maps, const cv::Mat& preloaded) {
+  ImageJob job;
+  const cv::Mat image = preloaded.empty() ? read_image(in_path) : preloaded;
+  if (image.empty()) return job;
+  job.size = image.size();
+  if (job.size != maps.source_size) {
+    job.outcome = Outcome::kWrongSize;
+    return job;
+  }
+  cv::Mat undistorted;
+  std::vector<uchar> bytes;
+  try {
+    if (!remap_image(image, maps, &undistorted, &job.message)) {
+      job.outcome = Outcome::kWriteFailed;
+      return job;
+    }
+    std::vector<int> params;
+    const std::string ext = detail::lower_extension(out_path);
+    if (ext == ".jpg" || ext == ".jpeg") params = {cv::IMWRITE_JPEG_QUALITY, 95};
+    if (!cv::imencode(ext, undistorted, bytes, params)) {
+      job.outcome = Outcome::kWriteFailed;
+      job.message = "cannot encode the image as " + ext;
+      return job;
+    }
+  } catch (const std::exception& e) {  // cv::Exception: an encoder refusing the depth
+    job.outcome = Outcome::kWriteFailed;
+    job.message = e.what();
+    return job;
+  }
+  const IoStatus status =
+      detail::write_file_atomically(out_path, std::string(bytes.begin(), bytes.end()));
+  if (!status.ok()) {
+    job.outcome = Outcome::kWriteFailed;
+    job.message = status.error->message;
+    return job;
+  }
+  job.outcome = Outcome::kWritten;
+  return job;
+}
+
+}  // namespace
+
+bool list_image_files(const std::string& dir, std::vector<std::string>* names,
+                      std::vector<std::string>* ignored, IoError* error) {
+  names->clear();
+  std::error_code ec;
+  fs::directory_iterator it(dir, ec);
+  for (const fs::directory_iterator end; !ec && it != end; it.increment(ec)) {
+    std::error_code status_ec;
+    if (!it->is_regular_file(status_ec)) continue;
+    const std::string name = it->path().filename().string();
+    if (is_image_name(name)) {
+      names->push_back(name);
+    } else if (ignored) {
+      ignored->push_back(name);
+    }
+  }
+  if (ec) {
+    *error = {dir, 0, "cannot read the directory: " + ec.message()};
+    return false;
+  }
+  std::sort(names->begin(), names->end(), natural_less);
+  if (ignored) std::sort(ignored->begin(), ignored->end(), natural_less);
+  return true;
+}
+
+UndistortDirResult undistort_images_in_dir(const Camera& camera, const std::string& in_dir,
+                                           const std::string& out_dir,
+                                           const UndistortDirOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  UndistortDirResult result;
+  const auto finish = [&]() -> UndistortDirResult {
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return std::move(result);
+  };
+
+  std::vector<std::string> names, ignored;
+  IoError error;
+  if (!list_image_files(in_dir, &names, &ignored, &error)) {
+    result.errors.push_back(error);
+    return finish();
+  }
+  for (const std::string& name : ignored) {
+    result.notes.push_back(name + ": not an image file by its extension; not read");
+  }
+  if (names.empty()) {
+    result.errors.push_back({in_dir, 0, "no image files (.jpg, .png, .bmp, .tif, .pgm, ...)"});
+    return finish();
+  }
+  result.num_images = static_cast<int>(names.size());
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec || !fs::is_directory(out_dir)) {
+    result.errors.push_back({out_dir, 0, "cannot create the output directory" +
+                                             (ec ? ": " + ec.message() : std::string())});
+    return finish();
+  }
+  if (fs::equivalent(in_dir, out_dir, ec)) {
+    result.errors.push_back({out_dir, 0, "is the input directory: the undistorted copies would "
+                                         "replace the images; give another --out"});
+    return finish();
+  }
+
+  std::vector<std::string> in_paths, out_paths;
+  for (const std::string& name : names) {
+    in_paths.push_back((fs::path(in_dir) / name).string());
+    out_paths.push_back((fs::path(out_dir) / name).string());
+  }
+
+  // The size the maps are for: the calibration's, or the first readable image's (which
+  // is then not read twice).
+  cv::Mat first;
+  std::size_t first_index = names.size();
+  cv::Size size(camera.image_width(), camera.image_height());
+  if (size.width <= 0 || size.height <= 0) {
+    for (std::size_t i = 0; i < names.size() && first.empty(); ++i) {
+      first = read_image(in_paths[i]);
+      first_index = i;
+    }
+    if (first.empty()) {
+      result.errors.push_back({in_dir, 0, "none of the " + std::to_string(names.size()) +
+                                              " image files can be read"});
+      return finish();
+    }
+    size = first.size();
+  }
+  result.image_size = size;
+  const UndistortMaps maps = build_undistort_maps(camera, size, options.undistort);
+  if (!maps.ok()) {
+    result.errors.push_back({in_dir, 0, "cannot undistort: " + maps.message});
+    return finish();
+  }
+  result.intrinsics = maps.intrinsics;
+  result.valid_roi = maps.valid_roi;
+
+  // Workers take images in turn; each result lands in its own slot, and the calling thread
+  // reports them as they finish.
+  const std::size_t n = names.size();
+  std::vector<ImageJob> jobs(n);
+  std::atomic<std::size_t> next{0};
+  std::mutex mutex;
+  std::condition_variable cv_done;
+  std::deque<std::size_t> done_queue;
+  const auto work = [&] {
+    for (std::size_t i; (i = next.fetch_add(1)) < n;) {
+      jobs[i] = undistort_one(in_paths[i], out_paths[i], maps, i == first_index ? first : cv::Mat());
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        done_queue.push_back(i);
+      }
+      cv_done.notify_one();
+    }
+  };
+  unsigned wanted = options.num_threads > 0 ? unsigned(options.num_threads)
+                                            : std::max(1u, std::thread::hardware_concurrency());
+  wanted = std::min<unsigned>(wanted, unsigned(n));
+  std::vector<std::thread> threads;
+  try {
+    for (unsigned t = 0; t < wanted; ++t) threads.emplace_back(work);
+  } catch (const std::system_error&) {
+    // Fewer threads than asked: those started do the work, or this thread below.
+  }
+  if (threads.empty()) work();
+  for (std::size_t count = 1; count <= n; ++count) {
+    std::size_t i;
+    {
+      std::unique_lock<std::mutex> lock(mutex);
+      cv_done.wait(lock, [&] { return !done_queue.empty(); });
+      i = done_queue.front();
+      done_queue.pop_front();
+    }
+    if (options.progress) {
+      DetectProgress p;
+      p.done = int(count);
+      p.total = int(n);
+      p.name = names[i];
+      p.found = jobs[i].outcome == Outcome::kWritten;
+      p.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      p.eta_seconds = p.elapsed_seconds / double(count) * double(n - count);
+      options.progress(p);
+    }
+  }
+  for (std::thread& t : threads) t.join();
+
+  int readable = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const ImageJob& job = jobs[i];
+    switch (job.outcome) {
+      case Outcome::kUnreadable:
+        result.warnings.push_back({in_paths[i], 0, "cannot read the image (not an image, or damaged); skipped"});
+        break;
+      case Outcome::kWrongSize:
+        ++readable;
+        result.warnings.push_back(
+            {in_paths[i], 0, "the image is " + std::to_string(job.size.width) + " x " +
+                                 std::to_string(job.size.height) + " pixels but the calibration is for " +
+                                 std::to_string(size.width) + " x " + std::to_string(size.height) +
+                                 "; skipped"});
+        break;
+      case Outcome::kWriteFailed:
+        ++readable;
+        result.warnings.push_back({out_paths[i], 0, "cannot write the undistorted image: " + job.message});
+        break;
+      case Outcome::kWritten:
+        ++readable;
+        result.written.push_back(out_paths[i]);
+        break;
+    }
+  }
+  if (readable == 0) {
+    result.errors.push_back({in_dir, 0, "none of the " + std::to_string(n) + " image files can be read"});
+  } else if (result.written.empty()) {
+    result.errors.push_back({in_dir, 0, "no image was undistorted (see the warnings)"});
+  }
+  return finish();
+}
+
+}  // namespace camcalib
