@@ -1,4 +1,5 @@
-// calib_app: calibrates one camera from corner files (docs/calib_app.md).
+// calib_app: calibrates one camera from corner files or chessboard images, writes a
+// report, and undistorts images (docs/calib_app.md).
 //
 // This file only maps flags to library calls and results to output: the parsing is
 // camcalib::io's, the calibration camcalib::calibrate()'s. Its shape:
@@ -7,11 +8,14 @@
 //   load_views()           AppOptions -> views + image size  (input errors: exit 3)
 //   calibrate()            views -> CalibrationResult        (failure: exit 4)
 //   write_result()         the --output file, atomically     (write errors: exit 3)
+//   write_report()         the --report directory, atomically (write errors: exit 3)
 //   print_summary()        the readable report on stdout
 //
-// To add an input source (e.g. --images DIR with chessboard detection): add its flags
-// to the "Input" option group in parse_command_line(), write a loader like
-// load_corner_views() that fills an InputViews, and dispatch to it in load_views().
+//   calib_app undistort    run_undistort(): undistorted copies of a directory of images
+//
+// To add an input source: add its flags to the "Input" option group in
+// parse_command_line(), write a loader like load_corner_views() or load_image_views()
+// that fills an InputViews, and dispatch to it in load_views().
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -24,11 +28,16 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 
 #include "camcalib/calibrate.h"
 #include "camcalib/io/corner_io.h"
+#include "camcalib/io/detect.h"
+#include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
+#include "camcalib/io/undistort_dir.h"
 #include "camcalib/version.h"
 
 namespace {
@@ -50,12 +59,18 @@ const char* kExitCodeHelp =
     "  0  success\n"
     "  2  usage error (unknown or inconsistent flags)\n"
     "  3  input error (a corner or guess file is unreadable or malformed; reported as\n"
-    "     FILE:LINE: what is wrong), or the output file cannot be written\n"
+    "     FILE:LINE: what is wrong; no image can be read or none holds a board; images\n"
+    "     of different sizes), or the output file or report cannot be written\n"
     "  4  calibration failed (too few or degenerate views, no convergence)\n";
 
 // Everything the flags say, already checked for consistency.
 struct AppOptions {
   std::string corners_dir;
+  std::string images_dir;
+  cv::Size pattern;  // (cols, rows) inner corners, with --images.
+  ChessboardDetector detector = ChessboardDetector::kAuto;
+  std::string save_corners_dir;
+  std::string report_dir;
   double square = 1.0;
   int image_width = 0;  // 0: unknown.
   int image_height = 0;
@@ -72,6 +87,16 @@ struct AppOptions {
   bool skip_bad_views = false;
   int threads = 0;
   bool verbose = false;
+  bool quiet = false;
+};
+
+// The flags of "calib_app undistort".
+struct UndistortAppOptions {
+  std::string calibration;
+  std::string images_dir;
+  std::string out_dir;
+  double alpha = kKeepValidPixels;
+  int threads = 0;
   bool quiet = false;
 };
 
@@ -93,6 +118,23 @@ bool parse_image_size(const std::string& text, int* width, int* height) {
   if (x == std::string::npos) return false;
   return parse_int(text.substr(0, x), width) && parse_int(text.substr(x + 1), height) &&
          *width > 0 && *height > 0 && *width <= 1000000 && *height <= 1000000;
+}
+
+// "9x6" -> cv::Size(9, 6), the inner corners per row and per column; at least 3 x 3.
+bool parse_pattern(const std::string& text, cv::Size* pattern) {
+  int cols = 0, rows = 0;
+  if (!parse_image_size(text, &cols, &rows) || cols < 3 || rows < 3 || cols > 1000 || rows > 1000) {
+    return false;
+  }
+  *pattern = cv::Size(cols, rows);
+  return true;
+}
+
+std::string check_thread_count(const std::string& text) {
+  int n = -1;
+  return parse_int(text, &n) && n >= 0 && n <= 1024
+             ? std::string()
+             : "'" + text + "' is not a thread count in 0..1024";
 }
 
 const std::vector<std::string>& distortion_names() {
@@ -123,9 +165,38 @@ std::string check_distortion_list(const std::string& text) {
   return "";
 }
 
-// Parses argv into *options. Returns an exit code when the program should stop here
-// (help, version, usage error), nothing when it should go on.
-std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options) {
+// The "undistort" sub-command's flags.
+void add_undistort_command(CLI::App* app, UndistortAppOptions* options) {
+  CLI::App* cmd = app->add_subcommand(
+      "undistort", "Write undistorted copies of images with a calibration calib_app wrote");
+  cmd->add_option("--calibration", options->calibration,
+                  "The camera: camcalib JSON, OpenCV YAML/XML or ROS camera_info YAML")
+      ->type_name("FILE")
+      ->required();
+  cmd->add_option("--images", options->images_dir, "Directory of images to undistort")
+      ->type_name("DIR")
+      ->required();
+  cmd->add_option("--out", options->out_dir,
+                  "Directory for the copies (created), same names and formats")
+      ->type_name("DIR")
+      ->required();
+  cmd->add_option("--alpha", options->alpha,
+                  "0: keep only valid pixels (no black border), 1: keep all pixels, or between")
+      ->type_name("A")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--threads", options->threads, "Worker threads, 0 for all cores")
+      ->type_name("N")
+      ->capture_default_str()
+      ->check(check_thread_count);
+  cmd->add_flag("--quiet,-q", options->quiet, "Print nothing but errors");
+}
+
+// Parses argv into *options (or, for "calib_app undistort", *undistort_options with
+// *undistort set). Returns an exit code when the program should stop here (help, version,
+// usage error), nothing when it should go on.
+std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options,
+                                      UndistortAppOptions* undistort_options, bool* undistort) {
   CLI::App app{"Calibrates a camera (pinhole, skew, Brown-Conrady k1 k2 k3 p1 p2) from\n"
                "views of a planar target, following Zhang (2000) and a Ceres refinement.",
                kProgram};
@@ -141,6 +212,31 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   input->add_option("--corners", options->corners_dir,
                     "Directory of corner files, one view per .txt/.csv file, in natural "
                     "order (grid 'rows,cols' + 'row,col,u,v' lines, or 'X Y u v' lines)")
+      ->type_name("DIR");
+  input->add_option("--images", options->images_dir,
+                    "Directory of chessboard images (.jpg .png .bmp .tif .pgm ...): detect the "
+                    "corners (needs --pattern)")
+      ->type_name("DIR");
+  std::string pattern_text, detector_text = "auto";
+  input->add_option("--pattern", pattern_text,
+                    "With --images: inner corners of the chessboard per row and per column "
+                    "(a board of 10 x 7 squares is 9x6)")
+      ->type_name("COLSxROWS")
+      ->check([](const std::string& text) {
+        cv::Size pattern;
+        return parse_pattern(text, &pattern)
+                   ? std::string()
+                   : "'" + text + "' is not COLSxROWS inner corners, each at least 3";
+      });
+  input->add_option("--detector", detector_text,
+                    "With --images: auto (findChessboardCornersSB, then the classic detector "
+                    "where it finds nothing), sb, or classic")
+      ->type_name("auto|sb|classic")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "sb", "classic"}));
+  input->add_option("--save-corners", options->save_corners_dir,
+                    "With --images: write one grid corner file per image with a board into "
+                    "DIR (created), for --corners")
       ->type_name("DIR");
   // No input->require_option(1): CLI11 checks requirements before unknown flags, and a
   // typo ("--corner") should be reported as such. The check is below.
@@ -189,15 +285,11 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   model->add_flag("--no-outlier-rejection,--keep-outliers", options->keep_outliers,
                "Fit every point; by default points beyond 5 robust sigmas of the fit are "
                "rejected (docs/method.md)");
-  model->add_option("--threads", options->threads, "Solver threads, 0 for all cores")
+  model->add_option("--threads", options->threads,
+                    "Detection and solver threads, 0 for all cores (1: bit-repeatable)")
       ->type_name("N")
       ->capture_default_str()
-      ->check([](const std::string& text) {
-        int n = -1;
-        return parse_int(text, &n) && n >= 0 && n <= 1024
-                   ? std::string()
-                   : "'" + text + "' is not a thread count in 0..1024";
-      });
+      ->check(check_thread_count);
 
   CLI::Option* output = output_group->add_option("--output", options->output,
                                        "Write the calibration here; the format follows the "
@@ -214,9 +306,15 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   output_group->add_option("--camera-name", options->camera_name, "camera_name of the ROS file")
       ->type_name("NAME")
       ->capture_default_str();
+  output_group->add_option("--report", options->report_dir,
+                           "Write PNG pictures and an index.html about the calibration into "
+                           "DIR (replaced as a whole)")
+      ->type_name("DIR");
   CLI::Option* verbose =
       messages->add_flag("--verbose,-v", options->verbose, "Also report each stage and every file");
   messages->add_flag("--quiet,-q", options->quiet, "Print nothing but errors")->excludes(verbose);
+  add_undistort_command(&app, undistort_options);
+  app.require_subcommand(0, 1);
 
   try {
     app.parse(argc, argv);
@@ -232,8 +330,39 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
     print_error(message);
     return kExitUsage;
   };
-  if (options->corners_dir.empty()) {
-    return usage_error("no input: give the views with --corners DIR");
+  if (app.got_subcommand("undistort")) {
+    // The calibration flags mean nothing to it; refuse them rather than ignore them.
+    for (const CLI::Option_group* group : {input, model, output_group, messages}) {
+      for (const CLI::Option* option : group->get_options()) {
+        if (option->count() > 0) {
+          return usage_error(option->get_name() + " is not a flag of 'calib_app undistort'; "
+                             "give only its flags (calib_app undistort --help)");
+        }
+      }
+    }
+    *undistort = true;
+    return std::nullopt;
+  }
+  if (options->corners_dir.empty() && options->images_dir.empty()) {
+    return usage_error("no input: give the views with --corners DIR or --images DIR");
+  }
+  if (!options->corners_dir.empty() && !options->images_dir.empty()) {
+    return usage_error("--corners and --images are two sources of the views: give one");
+  }
+  if (options->images_dir.empty()) {
+    for (const auto& [flag, given] : {std::pair<const char*, bool>{"--pattern", !pattern_text.empty()},
+                                      {"--detector", app.count("--detector") > 0},
+                                      {"--save-corners", !options->save_corners_dir.empty()}}) {
+      if (given) return usage_error(std::string(flag) + " goes with --images DIR");
+    }
+  } else if (pattern_text.empty()) {
+    return usage_error("--images needs the chessboard's inner corners: give --pattern COLSxROWS "
+                       "(e.g. 9x6 for a board of 10 x 7 squares)");
+  } else {
+    parse_pattern(pattern_text, &options->pattern);
+    options->detector = detector_text == "sb"        ? ChessboardDetector::kSectorBased
+                        : detector_text == "classic" ? ChessboardDetector::kClassic
+                                                     : ChessboardDetector::kAuto;
   }
   if (!image_size.empty()) {
     parse_image_size(image_size, &options->image_width, &options->image_height);
@@ -264,6 +393,61 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   return std::nullopt;
 }
 
+std::string format(const char* fmt, double value);
+
+// ---- progress ------------------------------------------------------------------------
+
+// Progress of a loop over images on stderr: on a terminal one bar with the count and the
+// ETA, redrawn at most ten times a second (a redraw per image would flood a slow
+// terminal); otherwise, for logs, one plain line per image; nothing with --quiet.
+class ProgressDisplay {
+ public:
+  ProgressDisplay(std::string verb, bool enabled)
+      : verb_(std::move(verb)), enabled_(enabled), terminal_(::isatty(2) == 1) {}
+  ~ProgressDisplay() { finish(); }
+
+  // `outcome` says what happened to the image, for the plain lines.
+  void update(const DetectProgress& p, const char* outcome) {
+    if (!enabled_) return;
+    if (!terminal_) {
+      std::cerr << kProgram << ": " << verb_ << " " << p.done << "/" << p.total << " " << p.name
+                << ": " << outcome << "\n";
+      return;
+    }
+    if (p.done < p.total && p.elapsed_seconds - last_draw_ < 0.1) return;
+    last_draw_ = p.elapsed_seconds;
+    constexpr int kWidth = 30;
+    const int filled = p.total > 0 ? kWidth * p.done / p.total : kWidth;
+    std::string line = verb_ + " [" + std::string(filled, '#') + std::string(kWidth - filled, '.') +
+                       "] " + std::to_string(p.done) + "/" + std::to_string(p.total) + "  ETA " +
+                       duration(p.eta_seconds) + "  " + p.name;
+    if (line.size() > 78) line.resize(78);
+    std::cerr << "\r" << line << std::string(78 - line.size(), ' ') << std::flush;
+    drawn_ = true;
+  }
+
+  // Clears the bar, so that the messages after it start on a clean line.
+  void finish() {
+    if (drawn_) std::cerr << "\r" << std::string(78, ' ') << "\r" << std::flush;
+    drawn_ = false;
+  }
+
+ private:
+  static std::string duration(double seconds) {
+    const long s = std::lround(std::max(0.0, seconds));
+    if (s < 60) return std::to_string(s) + "s";
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%ldm%02lds", s / 60, s % 60);
+    return buffer;
+  }
+
+  std::string verb_;
+  bool enabled_;
+  bool terminal_;
+  bool drawn_ = false;
+  double last_draw_ = -1.0;
+};
+
 // ---- input ---------------------------------------------------------------------------
 
 // What an input source produces: the views, the image size if it knows it, and what to
@@ -275,6 +459,10 @@ struct InputViews {
   std::vector<IoError> errors;    // Any error: exit 3, nothing calibrated.
   std::vector<IoError> warnings;  // Views skipped.
   std::vector<std::string> notes;  // Files ignored.
+  // From --images only.
+  std::vector<DetectedCorners> corners;  // Parallel to views.
+  std::vector<std::string> image_files;  // Parallel to views.
+  std::string detection;                 // One line for the summary.
 };
 
 InputViews load_corner_views(const AppOptions& options) {
@@ -292,9 +480,44 @@ InputViews load_corner_views(const AppOptions& options) {
   return input;
 }
 
+InputViews load_image_views(const AppOptions& options) {
+  DetectOptions detect_options;
+  detect_options.detector = options.detector;
+  detect_options.num_threads = options.threads;
+  ProgressDisplay progress("detect", !options.quiet);
+  detect_options.progress = [&](const DetectProgress& p) {
+    progress.update(p, p.found ? "board found" : "no board");
+  };
+  DetectDirResult found =
+      detect_corners_in_dir(options.images_dir, options.pattern, options.square, detect_options);
+  progress.finish();
+
+  InputViews input;
+  input.views = std::move(found.views);
+  input.corners = std::move(found.corners);
+  input.image_files = std::move(found.files);
+  input.image_width = found.image_width;
+  input.image_height = found.image_height;
+  input.errors = std::move(found.errors);
+  input.warnings = std::move(found.warnings);
+  for (const std::string& note : found.notes) {
+    input.notes.push_back((std::filesystem::path(options.images_dir) / note).string());
+  }
+  int classic = 0;
+  for (const DetectedCorners& c : input.corners) classic += c.detector == ChessboardDetector::kClassic;
+  std::ostringstream line;
+  line << "Detection: boards of " << options.pattern.width << " x " << options.pattern.height
+       << " inner corners in " << input.corners.size() << " of " << found.num_images
+       << " images (" << input.corners.size() - classic << " sb, " << classic << " classic; "
+       << "--detector " << detector_name(options.detector) << "), "
+       << format("%.2f s", found.seconds);
+  input.detection = line.str();
+  return input;
+}
+
 InputViews load_views(const AppOptions& options) {
-  // The "Input" option group requires exactly one source.
-  return load_corner_views(options);
+  // parse_command_line() lets exactly one source through.
+  return options.images_dir.empty() ? load_corner_views(options) : load_image_views(options);
 }
 
 // ---- output --------------------------------------------------------------------------
@@ -329,11 +552,20 @@ const char* hint_for(Status status) {
   return "";
 }
 
-// `views` are the input views, parallel to result.views.
-void print_summary(const AppOptions& options, const std::vector<View>& views,
+// `input.views` are parallel to result.views.
+void print_summary(const AppOptions& options, const InputViews& input,
                    const CalibrationResult& result) {
+  const std::vector<View>& views = input.views;
   std::ostream& out = std::cout;
   out << kProgram << " " << kVersion << ": " << result.message << "\n";
+  if (!input.detection.empty()) {
+    out << input.detection << "\n";
+    // The images left out, by name, so that they can be retaken.
+    for (const IoError& w : input.warnings) {
+      out << "  skipped " << std::filesystem::path(w.file).filename().string() << ": "
+          << w.message << "\n";
+    }
+  }
   if (options.verbose) {
     out << "\nStages (RMS reprojection error per point):\n";
     for (const StageReport& stage : result.stages) {
@@ -421,6 +653,13 @@ void print_summary(const AppOptions& options, const std::vector<View>& views,
   if (!options.output.empty()) {
     out << "Wrote " << options.output << " (" << result_format_name(*options.format) << ")\n";
   }
+  if (!options.save_corners_dir.empty()) {
+    out << "Wrote " << input.corners.size() << " corner files to " << options.save_corners_dir << "\n";
+  }
+  if (!options.report_dir.empty()) {
+    out << "Wrote the report " << (std::filesystem::path(options.report_dir) / "index.html").string()
+        << "\n";
+  }
 }
 
 CalibrationOptions calibration_options(const AppOptions& options) {
@@ -446,12 +685,69 @@ CalibrationOptions calibration_options(const AppOptions& options) {
   return co;
 }
 
+// calib_app undistort: the calibration's camera applied to every image of a directory.
+int run_undistort(const UndistortAppOptions& options) {
+  const CalibrationFile file = read_calibration(options.calibration);
+  if (!file.ok()) {
+    print_error(file.error->to_string());
+    return kExitInput;
+  }
+  UndistortDirOptions dir_options;
+  dir_options.undistort.alpha = options.alpha;
+  dir_options.num_threads = options.threads;
+  ProgressDisplay progress("undistort", !options.quiet);
+  dir_options.progress = [&](const DetectProgress& p) {
+    progress.update(p, p.found ? "written" : "skipped");
+  };
+  const UndistortDirResult done =
+      undistort_images_in_dir(file.camera, options.images_dir, options.out_dir, dir_options);
+  progress.finish();
+  if (!options.quiet) {
+    for (const std::string& note : done.notes) {
+      std::cerr << kProgram << ": note: "
+                << (std::filesystem::path(options.images_dir) / note).string() << "\n";
+    }
+    for (const IoError& w : done.warnings) std::cerr << kProgram << ": warning: " << w.to_string() << "\n";
+  }
+  if (!done.ok()) {
+    for (const IoError& e : done.errors) print_error(e.to_string());
+    return kExitInput;
+  }
+  if (!options.quiet) {
+    const Intrinsics& K = done.intrinsics;
+    std::cout << kProgram << " " << kVersion << ": undistorted " << done.written.size() << " of "
+              << done.num_images << " images (" << done.image_size.width << " x "
+              << done.image_size.height << " px, alpha " << format("%g", options.alpha) << ") into "
+              << options.out_dir << " in " << format("%.2f s", done.seconds) << "\n"
+              << "Undistorted camera: fx " << format("%.6g", K.fx) << ", fy " << format("%.6g", K.fy)
+              << ", cx " << format("%.6g", K.cx) << ", cy " << format("%.6g", K.cy)
+              << ", no distortion; valid pixels x " << done.valid_roi.x << ".." 
+              << done.valid_roi.x + done.valid_roi.width - 1 << ", y " << done.valid_roi.y << ".."
+              << done.valid_roi.y + done.valid_roi.height - 1 << "\n";
+  }
+  return kExitSuccess;
+}
+
 int run(int argc, char** argv) {
   AppOptions options;
-  if (const std::optional<int> exit_code = parse_command_line(argc, argv, &options)) {
+  UndistortAppOptions undistort_options;
+  bool undistort = false;
+  if (const std::optional<int> exit_code =
+          parse_command_line(argc, argv, &options, &undistort_options, &undistort)) {
     return *exit_code;
   }
+  if (undistort) return run_undistort(undistort_options);
   CalibrationOptions calibration = calibration_options(options);
+
+  // Before the detection and the solve, which may take long: a report that cannot be
+  // written should stop the run now, not after it.
+  if (!options.report_dir.empty()) {
+    const IoStatus usable = check_report_dir(options.report_dir);
+    if (!usable.ok()) {
+      print_error(usable.error->to_string());
+      return kExitInput;
+    }
+  }
 
   if (!options.initial_guess.empty()) {
     CalibrationFile guess = read_calibration(options.initial_guess);
@@ -477,16 +773,35 @@ int run(int argc, char** argv) {
                 << " more files ignored (--verbose lists them)\n";
     }
     for (const IoError& w : input.warnings) {
-      std::cerr << kProgram << ": warning: " << w.to_string() << " (view skipped)\n";
+      // Detection's warnings already end in "skipped".
+      std::cerr << kProgram << ": warning: " << w.to_string()
+                << (options.images_dir.empty() ? " (view skipped)" : "") << "\n";
     }
   }
   if (!input.errors.empty()) {
     for (const IoError& e : input.errors) print_error(e.to_string());
     return kExitInput;
   }
+  if (input.image_width > 0 && options.image_width > 0 &&
+      (input.image_width != options.image_width || input.image_height != options.image_height)) {
+    print_error(options.images_dir + ":0: the images are " + std::to_string(input.image_width) +
+                " x " + std::to_string(input.image_height) + " pixels but --image-size says " +
+                std::to_string(options.image_width) + " x " + std::to_string(options.image_height));
+    return kExitInput;
+  }
   if (calibration.image_width == 0 && input.image_width > 0) {
     calibration.image_width = input.image_width;
     calibration.image_height = input.image_height;
+  }
+  if (!options.save_corners_dir.empty()) {
+    // Written before the solve: the corners are the detection's result whatever the
+    // calibration makes of them, and a failed calibration can be retried from them
+    // with other options without detecting again.
+    const std::vector<IoError> errors = write_corner_files(options.save_corners_dir, input.corners);
+    if (!errors.empty()) {
+      for (const IoError& e : errors) print_error(e.to_string());
+      return kExitInput;
+    }
   }
   if (options.format == ResultFormat::kRos && calibration.image_width == 0) {
     print_error("--format ros: a ROS camera_info file needs the image size; give --image-size WxH");
@@ -513,7 +828,22 @@ int run(int argc, char** argv) {
       return kExitInput;
     }
   }
-  if (!options.quiet) print_summary(options, input.views, result);
+  if (!options.report_dir.empty()) {
+    ReportOptions report;
+    report.image_files = input.image_files;
+    report.notes.push_back("Views from " +
+                           (options.images_dir.empty() ? "the corner files in " + options.corners_dir
+                                                       : "the images in " + options.images_dir) +
+                           ", board squares of " + format("%g", options.square) + " units.");
+    if (!input.detection.empty()) report.notes.push_back(input.detection);
+    for (const IoError& w : input.warnings) report.notes.push_back("Skipped: " + w.to_string());
+    const IoStatus written = write_report(options.report_dir, input.views, result, report);
+    if (!written.ok()) {
+      print_error(written.error->to_string());
+      return kExitInput;
+    }
+  }
+  if (!options.quiet) print_summary(options, input, result);
   return kExitSuccess;
 }
 
