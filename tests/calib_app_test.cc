@@ -9,10 +9,13 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "camcalib/calibrate.h"
 #include "camcalib/io/corner_io.h"
+#include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
+#include "camcalib/io/undistort.h"
 #include "camcalib/version.h"
 #include "support/bad_corner_files.h"
 #include "support/io_test_util.h"
@@ -34,6 +37,9 @@ using Json = nlohmann::json;
 const std::string kApp = CALIB_APP_PATH;
 // OpenCV's left*.jpg sample as corner files: 13 views of 6 x 9 corners, 25 mm squares.
 const std::string kData = std::string(CAMCALIB_SOURCE_DIR) + "/data/left";
+// The images themselves (scripts/install_deps.sh): missing images fail the tests that
+// use them (detection reports an error, exit 3), they are never skipped.
+const std::string kImages = std::string(CAMCALIB_SOURCE_DIR) + "/third_party/opencv-samples";
 
 RunResult run_app(const TempDir& tmp, const std::vector<std::string>& args) {
   return testing::run_program(kApp, args, tmp.path().string());
@@ -359,6 +365,8 @@ TEST(CalibApp, HelpAndVersionExitZero) {
   for (const char* text : {"--corners", "--square", "--image-size", "--skew", "--distortion",
                            "--fix-principal-point", "--fix-aspect-ratio", "--fix-focal",
                            "--output", "--format", "--verbose", "--quiet", "--version",
+                           "--images", "--pattern", "--detector", "--save-corners", "--report",
+                           "undistort",
                            "Exit codes", "  4  calibration failed"}) {
     EXPECT_THAT(help.out, HasSubstr(text));
   }
@@ -390,6 +398,17 @@ TEST(CalibApp, UsageErrorsExitTwoAndWriteNothing) {
       {"--corners", kData, "--fix-principal-point", "--output", out},  // Needs the size.
       {"--corners", kData, "--verbose", "--quiet"},
       {"--corners", kData, "--threads", "-1"},
+      {"--images", kImages},                                      // Needs --pattern.
+      {"--images", kImages, "--pattern", "2x6"},                  // Too small.
+      {"--images", kImages, "--pattern", "9x6", "--detector", "fast"},
+      {"--images", kImages, "--pattern", "9x6", "--corners", kData},  // Two sources.
+      {"--corners", kData, "--pattern", "9x6"},                   // Goes with --images.
+      {"--corners", kData, "--save-corners", tmp.file("saved")},
+      {"undistort", "--calibration", out, "--images", kImages},   // Needs --out.
+      {"undistort", "--calibration", out, "--images", kImages, "--out", tmp.file("u"),
+       "--alpha", "1.5"},
+      {"--corners", kData, "undistort", "--calibration", out, "--images", kImages, "--out",
+       tmp.file("u")},
   };
   for (const auto& args : cases) {
     const RunResult run = run_app(tmp, args);
@@ -400,6 +419,8 @@ TEST(CalibApp, UsageErrorsExitTwoAndWriteNothing) {
     EXPECT_EQ(run.out, "") << joined;
     EXPECT_FALSE(fs::exists(out)) << joined;
     EXPECT_FALSE(fs::exists(tmp.file("c.txt"))) << joined;
+    EXPECT_FALSE(fs::exists(tmp.file("saved"))) << joined;
+    EXPECT_FALSE(fs::exists(tmp.file("u"))) << joined;
   }
 }
 
@@ -458,6 +479,308 @@ TEST(CalibApp, DistortionListAndInitialGuessWithFixedFocal) {
   EXPECT_EQ(number(fixed["intrinsics"]["fx"]), number(k1k2["intrinsics"]["fx"]));
   EXPECT_EQ(number(fixed["intrinsics"]["fy"]), number(k1k2["intrinsics"]["fy"]));
   EXPECT_FALSE(fixed["std_dev"].contains("fx"));
+}
+
+// ---- images, report, undistort (issue 4) ------------------------------------------------
+
+const std::vector<std::string> kImageArgs = {"--pattern", "9x6", "--square", "25", "--threads", "1"};
+
+// The JSON without what may differ between two sources of the same views: the view
+// names (left01.jpg / left01.txt) and the timing.
+Json numbers_of(Json j) {
+  j["solver"].erase("seconds");
+  for (Json& v : j["views"]) v.erase("name");
+  return j;
+}
+
+// Detection with the default detector (SB, classic fallback) finds all 13 boards, and the
+// saved corner files read back to bit-identical views: the same calibration exactly.
+TEST(CalibAppImages, EveryBoardFoundAndSavedCornersGiveTheSameCalibration) {
+  TempDir tmp;
+  const std::string saved = tmp.file("corners");
+  const RunResult a = run_app(tmp, args_with({"--images", kImages, "--save-corners", saved,
+                                              "--output", tmp.file("images.json")},
+                                             kImageArgs));
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_THAT(a.out, HasSubstr("in 13 of 13 images"));
+  EXPECT_THAT(a.out, HasSubstr("Wrote 13 corner files to " + saved));
+  EXPECT_THAT(a.err, Not(HasSubstr("warning")));
+  const Json from_images = Json::parse(read_text(tmp.file("images.json")));
+  EXPECT_EQ(from_images["views"].size(), 13u);
+  EXPECT_EQ(from_images["image_width"], 640);
+  EXPECT_EQ(from_images["image_height"], 480);
+  EXPECT_EQ(from_images["views"][0]["name"], "left01.jpg");
+  ASSERT_TRUE(fs::exists(saved + "/left01.txt"));
+  ASSERT_TRUE(fs::exists(saved + "/left14.txt"));
+
+  const RunResult b = run_app(tmp, args_with({"--corners", saved, "--output", tmp.file("corners.json")},
+                                             kDataArgs));
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const Json from_corners = Json::parse(read_text(tmp.file("corners.json")));
+  EXPECT_EQ(from_corners["views"][0]["name"], "left01.txt");
+  EXPECT_EQ(numbers_of(from_images), numbers_of(from_corners));
+}
+
+cv::Mat blank_image(int width = 640, int height = 480) {
+  return cv::Mat(height, width, CV_8UC3, cv::Scalar(128, 128, 128));
+}
+
+// A directory of 4 sample images, a file that is no image and a board-less image.
+std::string mixed_image_dir(const TempDir& tmp) {
+  const std::string dir = tmp.subdir("images");
+  for (const char* name : {"left01.jpg", "left02.jpg", "left03.jpg", "left04.jpg"}) {
+    fs::copy_file(kImages + "/" + name, dir + "/" + name);
+  }
+  write_text(dir + "/broken.jpg", "not a JPEG at all");
+  cv::imwrite(dir + "/blank.png", blank_image());
+  return dir;
+}
+
+TEST(CalibAppImages, UnreadableAndBoardlessImagesAreNamedAndSkipped) {
+  TempDir tmp;
+  const std::string dir = mixed_image_dir(tmp);
+  const RunResult run = run_app(tmp, args_with({"--images", dir, "--detector", "classic",
+                                                "--output", tmp.file("c.json")},
+                                               kImageArgs));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/broken.jpg:0: cannot read the image"));
+  EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/blank.png:0: no complete chessboard"));
+  EXPECT_THAT(run.out, HasSubstr("in 4 of 6 images"));
+  EXPECT_THAT(run.out, HasSubstr("skipped broken.jpg: cannot read"));
+  EXPECT_THAT(run.out, HasSubstr("skipped blank.png: no complete chessboard"));
+  EXPECT_EQ(Json::parse(read_text(tmp.file("c.json")))["views"].size(), 4u);
+}
+
+TEST(CalibAppImages, NoReadableImageNoBoardOrMixedSizesExitThree) {
+  TempDir tmp;
+  const std::string unreadable = tmp.subdir("unreadable");
+  write_text(unreadable + "/a.jpg", "junk");
+  write_text(unreadable + "/b.png", "");
+  const std::string boardless = tmp.subdir("boardless");
+  cv::imwrite(boardless + "/a.png", blank_image());
+  cv::imwrite(boardless + "/b.png", blank_image());
+  const std::string mixed = tmp.subdir("mixed");
+  fs::copy_file(kImages + "/left01.jpg", mixed + "/left01.jpg");
+  cv::imwrite(mixed + "/small.png", blank_image(320, 240));
+  const std::string empty = tmp.subdir("empty");
+  const std::pair<std::string, std::string> cases[] = {
+      {unreadable, "none of the 2 image files can be read"},
+      {boardless, "no image holds a complete chessboard"},
+      {mixed, "all images must come from one camera"},
+      {empty, "no image files"},
+  };
+  for (const auto& [dir, message] : cases) {
+    const std::string out = tmp.file("c.json");
+    const RunResult run = run_app(tmp, args_with({"--images", dir, "--detector", "classic",
+                                                  "--output", out, "--save-corners",
+                                                  tmp.file("saved"), "--report", tmp.file("report")},
+                                                 kImageArgs));
+    EXPECT_EQ(run.exit_code, 3) << dir << "\n" << run.err;
+    EXPECT_THAT(run.err, HasSubstr("calib_app: error: ")) << dir;
+    EXPECT_THAT(run.err, HasSubstr(message)) << dir;
+    EXPECT_EQ(run.out, "") << dir;
+    EXPECT_FALSE(fs::exists(out)) << dir;
+    EXPECT_FALSE(fs::exists(tmp.file("saved"))) << dir;
+    EXPECT_FALSE(fs::exists(tmp.file("report"))) << dir;
+  }
+  // --image-size that contradicts the images.
+  const RunResult run = run_app(tmp, args_with({"--images", kImages, "--detector", "classic",
+                                                "--image-size", "800x600"},
+                                               kImageArgs));
+  EXPECT_EQ(run.exit_code, 3);
+  EXPECT_THAT(run.err, HasSubstr("the images are 640 x 480 pixels but --image-size says 800 x 600"));
+}
+
+// Off a terminal (the tests' stderr is a file) the progress is one plain line per image;
+// --quiet prints nothing at all.
+TEST(CalibAppImages, ProgressIsPlainLinesOffATerminalAndNothingWhenQuiet) {
+  TempDir tmp;
+  const std::string dir = mixed_image_dir(tmp);
+  const RunResult run = run_app(tmp, args_with({"--images", dir, "--detector", "classic"}, kImageArgs));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  for (const char* line : {"calib_app: detect 1/6 ", "calib_app: detect 6/6 ", "left01.jpg: board found\n",
+                           "blank.png: no board\n"}) {
+    EXPECT_THAT(run.err, HasSubstr(line));
+  }
+  EXPECT_THAT(run.err, Not(HasSubstr("\r")));
+  const RunResult quiet =
+      run_app(tmp, args_with({"--images", dir, "--detector", "classic", "--quiet"}, kImageArgs));
+  EXPECT_EQ(quiet.exit_code, 0);
+  EXPECT_EQ(quiet.out, "");
+  EXPECT_EQ(quiet.err, "");
+}
+
+bool is_png_file(const std::string& path) {
+  const std::string bytes = read_text(path);
+  return bytes.size() > 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0;
+}
+
+// Not blank: a picture with axes, dots and text has many pixels that differ from its
+// background, and some spread of values.
+void expect_not_blank(const std::string& path) {
+  const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(image.empty()) << path;
+  EXPECT_GE(image.cols, 200) << path;
+  EXPECT_GE(image.rows, 200) << path;
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(image, mean, stddev);
+  EXPECT_GT(stddev[0], 10.0) << path;
+  const int background = image.at<uchar>(image.rows - 1, image.cols - 1);
+  cv::Mat difference;
+  cv::absdiff(image, cv::Scalar(background), difference);
+  EXPECT_GT(cv::countNonZero(difference > 30), int(image.total() / 50)) << path;
+}
+
+TEST(CalibAppReport, FilesArePngsNotBlankAndIndexRefersToEach) {
+  TempDir tmp;
+  const std::string report = tmp.file("report");
+  const RunResult run = run_app(tmp, args_with({"--images", kImages, "--detector", "classic",
+                                                "--report", report},
+                                               kImageArgs));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.out, HasSubstr("Wrote the report " + report + "/index.html"));
+  const std::string html = read_text(report + "/index.html");
+  ASSERT_EQ(report_picture_names().size(), 6u);
+  for (const std::string& name : report_picture_names()) {
+    const std::string path = report + "/" + name;
+    ASSERT_TRUE(fs::exists(path)) << name;
+    EXPECT_TRUE(is_png_file(path)) << name;
+    expect_not_blank(path);
+    EXPECT_THAT(html, HasSubstr("<img src=\"" + name + "\"")) << name;
+  }
+  // The table: every parameter with its std dev, the RMS, the outliers, every view.
+  for (const char* text : {"<table>", ">fx<", ">k3<", "&plusmn;", "held", "RMS reprojection error",
+                           "Outliers: ", "left14.jpg", "<th>outliers</th>"}) {
+    EXPECT_THAT(html, HasSubstr(text));
+  }
+  // Self-contained: nothing fetched from elsewhere.
+  EXPECT_THAT(html, Not(HasSubstr("http")));
+  EXPECT_THAT(html, Not(HasSubstr("<script")));
+  EXPECT_THAT(html, Not(HasSubstr("<link")));
+}
+
+// From corner files there is no image for the worst view; a second report replaces the
+// first as a whole, and nothing temporary stays beside it.
+TEST(CalibAppReport, FromCornerFilesWithoutWorstViewAndReplacedAsAWhole) {
+  TempDir tmp;
+  const std::string report = tmp.file("report");
+  fs::create_directories(report);
+  write_text(report + "/stale.png", "from an older run");
+  const RunResult run = run_app(tmp, args_with({"--corners", kData, "--report", report}, kDataArgs));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_FALSE(fs::exists(report + "/stale.png"));
+  EXPECT_FALSE(fs::exists(report + "/worst_view.png"));
+  const std::string html = read_text(report + "/index.html");
+  EXPECT_THAT(html, Not(HasSubstr("worst_view.png")));
+  for (std::size_t i = 0; i + 1 < report_picture_names().size(); ++i) {
+    const std::string path = report + "/" + report_picture_names()[i];
+    EXPECT_TRUE(is_png_file(path)) << path;
+    expect_not_blank(path);
+  }
+  for (const auto& entry : fs::directory_iterator(tmp.path())) {
+    EXPECT_NE(entry.path().filename().string()[0], '.') << entry.path();
+  }
+  // Outliers are counted per view in the table (left02's misplaced corner, data/README.md).
+  EXPECT_THAT(html, HasSubstr("left02.txt</td><td>54</td><td>"));
+}
+
+TEST(CalibAppReport, UncreatableReportDirExitsThreeBeforeAnyWork) {
+  TempDir tmp;
+  write_text(tmp.file("a_file"), "x");
+  for (const std::string& report : {tmp.file("a_file"), tmp.file("a_file/report")}) {
+    const std::string out = tmp.file("c.json");
+    const RunResult run =
+        run_app(tmp, args_with({"--corners", kData, "--report", report, "--output", out}, kDataArgs));
+    EXPECT_EQ(run.exit_code, 3) << report;
+    EXPECT_THAT(run.err, StartsWith("calib_app: error: " + report + ":0: ")) << report;
+    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+    EXPECT_EQ(run.out, "");
+    EXPECT_FALSE(fs::exists(out));
+  }
+  EXPECT_EQ(read_text(tmp.file("a_file")), "x");
+}
+
+// Two sample images as PNG (lossless), so that the copies can be compared exactly with
+// the library's undistort_image().
+std::string png_image_dir(const TempDir& tmp) {
+  const std::string dir = tmp.subdir("png");
+  for (const char* stem : {"left01", "left12"}) {
+    const cv::Mat image = cv::imread(kImages + "/" + stem + ".jpg", cv::IMREAD_COLOR);
+    EXPECT_FALSE(image.empty()) << stem;
+    cv::imwrite(dir + "/" + stem + ".png", image);
+  }
+  return dir;
+}
+
+TEST(CalibAppUndistort, CopiesFromJsonAndYamlEqualTheLibrarys) {
+  TempDir tmp;
+  const std::string images = png_image_dir(tmp);
+  for (const char* name : {"c.json", "c.yaml"}) {
+    const RunResult run =
+        run_app(tmp, args_with({"--corners", kData, "--output", tmp.file(name)}, kDataArgs));
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+  }
+  const CalibrationFile camera = read_calibration(tmp.file("c.json"));
+  ASSERT_TRUE(camera.ok());
+  for (const char* name : {"c.json", "c.yaml"}) {
+    for (const double alpha : {0.0, 1.0}) {
+      const std::string out = tmp.file(std::string("out_") + name + std::to_string(int(alpha)));
+      const RunResult run = run_app(tmp, {"undistort", "--calibration", tmp.file(name), "--images",
+                                          images, "--out", out, "--alpha", std::to_string(alpha)});
+      ASSERT_EQ(run.exit_code, 0) << run.err;
+      EXPECT_THAT(run.out, HasSubstr("undistorted 2 of 2 images"));
+      for (const char* stem : {"left01", "left12"}) {
+        const cv::Mat source = cv::imread(images + "/" + stem + ".png", cv::IMREAD_UNCHANGED);
+        const cv::Mat written = cv::imread(out + "/" + stem + ".png", cv::IMREAD_UNCHANGED);
+        ASSERT_FALSE(written.empty()) << out << " " << stem;
+        UndistortOptions options;
+        options.alpha = alpha;
+        cv::Mat expected;
+        ASSERT_TRUE(undistort_image(source, camera.camera, &expected, options));
+        ASSERT_EQ(written.size(), expected.size());
+        EXPECT_EQ(cv::norm(written, expected, cv::NORM_INF), 0.0) << name << " " << stem;
+        // alpha 1 keeps every source pixel, so the corners of the copy lie outside the
+        // source and are black; alpha 0 keeps only valid pixels.
+        const cv::Vec3b corner = written.at<cv::Vec3b>(0, 0);
+        if (alpha == 1.0) {
+          EXPECT_EQ(corner, cv::Vec3b(0, 0, 0)) << stem;
+        } else {
+          EXPECT_NE(corner, cv::Vec3b(0, 0, 0)) << stem;
+        }
+      }
+    }
+  }
+}
+
+TEST(CalibAppUndistort, InputErrorsExitThree) {
+  TempDir tmp;
+  const std::string images = png_image_dir(tmp);
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", tmp.file("c.json")}, kDataArgs)).exit_code, 0);
+  const std::string unreadable = tmp.subdir("unreadable");
+  write_text(unreadable + "/a.png", "junk");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--calibration", tmp.file("none.json"), "--images", images, "--out", tmp.file("u")},
+       "none.json:0: cannot open"},
+      {{"--calibration", tmp.file("c.json"), "--images", images, "--out", images},
+       "is the input directory"},
+      {{"--calibration", tmp.file("c.json"), "--images", unreadable, "--out", tmp.file("u")},
+       "none of the 1 image files can be read"},
+  };
+  for (const auto& [args, message] : cases) {
+    std::vector<std::string> full = {"undistort"};
+    full.insert(full.end(), args.begin(), args.end());
+    const RunResult run = run_app(tmp, full);
+    EXPECT_EQ(run.exit_code, 3) << message << "\n" << run.err;
+    EXPECT_THAT(run.err, HasSubstr(message));
+  }
+  // An image of another size than the calibration's is skipped with a warning.
+  cv::imwrite(images + "/small.png", blank_image(320, 240));
+  const RunResult run = run_app(tmp, {"undistort", "--calibration", tmp.file("c.json"), "--images",
+                                      images, "--out", tmp.file("u2")});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.err, HasSubstr("small.png:0: the image is 320 x 240 pixels but the calibration is for 640 x 480"));
+  EXPECT_FALSE(fs::exists(tmp.file("u2/small.png")));
+  EXPECT_TRUE(fs::exists(tmp.file("u2/left01.png")));
 }
 
 }  // namespace
