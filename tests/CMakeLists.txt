@@ -29,6 +29,7 @@ if(CAMCALIB_BUILD_IO)
   camcalib_add_test(opencv_agreement_test SOURCES opencv_agreement_test.cc LIBS ${OpenCV_LIBS})
   camcalib_add_test(detect_test SOURCES detect_test.cc LIBS camcalib::io ${OpenCV_LIBS})
   camcalib_add_test(undistort_test SOURCES undistort_test.cc LIBS camcalib::io ${OpenCV_LIBS})
+  camcalib_add_test(report_test SOURCES report_test.cc LIBS camcalib::io ${OpenCV_LIBS})
   # camcalib::io's parsers and writers; calib_app run as a program.
   camcalib_add_test(corner_io_test SOURCES corner_io_test.cc LIBS camcalib::io)
   camcalib_add_test(result_io_test SOURCES result_io_test.cc
