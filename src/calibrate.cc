@@ -281,53 +281,88 @@ void set_huber_weights(const CameraParams& params, const std::vector<UsableView>
   }
 }
 
-// The covariance of the camera parameters with the poses eliminated (Schur complement
-// of J^T J in the tangent space of the poses), linear in the number of views.
-struct CovarianceResult {
+// The Gauss-Newton normal equations J^T J dx = -J^T r over the inliers, with the poses
+// (tangent [rho; phi], left perturbation) eliminated by the Schur complement, in one
+// pass over the points: linear in the number of views. Serves the covariance (S^-1) and
+// the Gauss-Newton polish after a few outliers are removed.
+struct ReducedSystem {
+  using Matrix6x10 = Eigen::Matrix<double, 6, kNumCameraParams>;
   bool ok = false;
-  int weakest_parameter = -1;  // Ambient index of the least determined direction.
-  Eigen::MatrixXd covariance_tangent;  // (J^T J)^-1 restricted to the camera, unscaled.
+  Eigen::MatrixXd S;  // k x k: B^T (H_cc - sum H_cp H_pp^-1 H_pc) B
+  Eigen::VectorXd b;  // k: B^T (g_c - sum H_cp H_pp^-1 g_p)
+  double ssr = 0.0;
+  std::vector<Eigen::LDLT<Eigen::Matrix<double, 6, 6>>> H_pp;  // per view
+  std::vector<Matrix6x10> H_pc;                                 // per view, ambient camera
+  std::vector<Vector6d> g_p;                                    // per view
 };
 
-CovarianceResult camera_covariance(const CameraParams& params,
-                                   const std::vector<UsableView>& usable,
-                                   const std::vector<View>& views, const Eigen::MatrixXd& basis) {
-  CovarianceResult result;
-  const int k = static_cast<int>(basis.cols());
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(k, k);
-  Eigen::MatrixXd H_pc(6, k);
-  Eigen::Matrix<double, 2, Eigen::Dynamic> J_c(2, k);
-  for (const auto& u : usable) {
+ReducedSystem reduced_system(const CameraParams& params, const std::vector<UsableView>& usable,
+                             const std::vector<View>& views, const Eigen::MatrixXd& basis) {
+  using Matrix10 = Eigen::Matrix<double, kNumCameraParams, kNumCameraParams>;
+  using Vector10 = Eigen::Matrix<double, kNumCameraParams, 1>;
+  ReducedSystem system;
+  Matrix10 S = Matrix10::Zero();
+  Vector10 g_c = Vector10::Zero();
+  system.H_pp.resize(usable.size());
+  system.H_pc.resize(usable.size());
+  system.g_p.resize(usable.size());
+  for (size_t v = 0; v < usable.size(); ++v) {
+    const UsableView& u = usable[v];
     const View& view = views[u.index];
     Eigen::Matrix<double, 6, 6> H_pp = Eigen::Matrix<double, 6, 6>::Zero();
-    H_pc.setZero();
+    ReducedSystem::Matrix6x10 H_pc = ReducedSystem::Matrix6x10::Zero();
+    Vector6d g_p = Vector6d::Zero();
     for (size_t i = 0; i < view.board_points.size(); ++i) {
       if (!u.inlier[i]) continue;
-      const Eigen::Vector2d& b = view.board_points[i];
-      const Eigen::Vector3d p_cam = u.T_cam_board * Eigen::Vector3d(b.x(), b.y(), 0.0);
+      const Eigen::Vector2d& board = view.board_points[i];
+      const Eigen::Vector3d p_cam = u.T_cam_board * Eigen::Vector3d(board.x(), board.y(), 0.0);
       Eigen::Vector2d pixel;
-      Eigen::Matrix<double, 2, kNumCameraParams> J_params;
+      Eigen::Matrix<double, 2, kNumCameraParams> J_c;
       Eigen::Matrix<double, 2, 3> J_point;
-      if (!project_point(params, p_cam, &pixel, &J_params, &J_point)) return result;
+      if (!project_point(params, p_cam, &pixel, &J_c, &J_point)) return system;
+      const Eigen::Vector2d r = pixel - view.image_points[i];
       // d P_cam / d delta = [I, -[P_cam]_x] for the left perturbation.
       Eigen::Matrix<double, 2, 6> J_p;
       J_p.leftCols<3>() = J_point;
       J_p.rightCols<3>() = -J_point * skew(p_cam);
-      J_c.noalias() = J_params * basis;
       H_pp.noalias() += J_p.transpose() * J_p;
       H_pc.noalias() += J_p.transpose() * J_c;
+      g_p.noalias() += J_p.transpose() * r;
       S.noalias() += J_c.transpose() * J_c;
+      g_c.noalias() += J_c.transpose() * r;
+      system.ssr += r.squaredNorm();
     }
-    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> H_pp_ldlt(H_pp);
-    if (H_pp_ldlt.info() != Eigen::Success || !H_pp_ldlt.isPositive()) return result;
-    S.noalias() -= H_pc.transpose() * H_pp_ldlt.solve(H_pc);
+    system.H_pp[v].compute(H_pp);
+    if (system.H_pp[v].info() != Eigen::Success || !system.H_pp[v].isPositive()) return system;
+    const ReducedSystem::Matrix6x10 H_pp_inv_H_pc = system.H_pp[v].solve(H_pc);
+    S.noalias() -= H_pc.transpose() * H_pp_inv_H_pc;
+    g_c.noalias() -= H_pp_inv_H_pc.transpose() * g_p;
+    system.H_pc[v] = H_pc;
+    system.g_p[v] = g_p;
   }
+  system.S = basis.transpose() * S * basis;
+  system.b = basis.transpose() * g_c;
+  system.ok = system.S.allFinite() && system.b.allFinite() && std::isfinite(system.ssr);
+  return system;
+}
+
+// S^-1 after Jacobi scaling (the parameters differ in scale by 1e6), or the ambient index
+// of the least determined direction when S is (nearly) singular.
+struct CovarianceResult {
+  bool ok = false;
+  int weakest_parameter = -1;
+  Eigen::MatrixXd covariance_tangent;  // S^-1, unscaled by sigma^2.
+};
+
+CovarianceResult invert_reduced(const ReducedSystem& system, const Eigen::MatrixXd& basis) {
+  CovarianceResult result;
+  const int k = static_cast<int>(basis.cols());
+  if (!system.ok) return result;
   if (k == 0) {
     result.ok = true;
-    result.covariance_tangent.resize(0, 0);
     return result;
   }
-  // Jacobi scaling before judging the conditioning: parameters differ in scale by 1e6.
+  const Eigen::MatrixXd& S = system.S;
   Eigen::VectorXd scale(k);
   for (int i = 0; i < k; ++i) scale[i] = S(i, i) > 0.0 ? 1.0 / std::sqrt(S(i, i)) : 0.0;
   const Eigen::MatrixXd S_scaled = scale.asDiagonal() * S * scale.asDiagonal();
@@ -347,6 +382,46 @@ CovarianceResult camera_covariance(const CameraParams& params,
   result.covariance_tangent = scale.asDiagonal() * S_scaled_inverse * scale.asDiagonal();
   result.ok = result.covariance_tangent.allFinite();
   return result;
+}
+
+// Gauss-Newton from a point next to the least-squares minimum (after a few outliers
+// were removed from a converged fit): quadratic convergence, no Ceres set-up. Returns
+// false, leaving everything as it was, if a step fails to lower the cost; the caller then
+// runs the full solver.
+bool gauss_newton_polish(const std::vector<View>& views, const Eigen::MatrixXd& basis,
+                         std::vector<UsableView>* usable, CameraParams* params) {
+  const int k = static_cast<int>(basis.cols());
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    const ReducedSystem system = reduced_system(*params, *usable, views, basis);
+    const CovarianceResult inverse = invert_reduced(system, basis);
+    if (!inverse.ok) return false;
+    const Eigen::VectorXd dc = k > 0 ? Eigen::VectorXd(-inverse.covariance_tangent * system.b)
+                                     : Eigen::VectorXd();
+    const CameraParams camera_step = k > 0 ? CameraParams(basis * dc) : CameraParams::Zero();
+    std::vector<Vector6d> pose_steps(usable->size());
+    double step_norm = camera_step.cwiseQuotient(params->cwiseAbs().cwiseMax(1.0)).norm();
+    for (size_t v = 0; v < usable->size(); ++v) {
+      pose_steps[v] = -system.H_pp[v].solve(system.g_p[v] + system.H_pc[v] * camera_step);
+      step_norm = std::max(step_norm, pose_steps[v].norm());
+    }
+    if (!std::isfinite(step_norm)) return false;
+    if (step_norm < 1e-12) return true;  // At the minimum, to rounding.
+    const CameraParams old_params = *params;
+    std::vector<SE3> old_poses;
+    for (auto& u : *usable) old_poses.push_back(u.T_cam_board);
+    *params += camera_step;
+    for (size_t v = 0; v < usable->size(); ++v) {
+      (*usable)[v].T_cam_board = SE3::exp(pose_steps[v]) * (*usable)[v].T_cam_board;
+    }
+    double ssr = 0.0;
+    for (const auto& u : *usable) ssr += view_ssr(*params, u, views[u.index]);
+    if (!(ssr <= system.ssr * (1.0 + 1e-12))) {
+      *params = old_params;
+      for (size_t v = 0; v < usable->size(); ++v) (*usable)[v].T_cam_board = old_poses[v];
+      return false;
+    }
+  }
+  return false;
 }
 
 CalibrationResult fail(CalibrationResult result, Status status, std::string message,
@@ -552,6 +627,7 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
   // answer, and every further solve costs a Ceres preprocessing pass (the whole Jacobian
   // is allocated again) and a few iterations over all points.
   record(refinement.solve(true));
+  result.stages.push_back({"least squares", total_rms(params, usable, views)});
   if (options.reject_outliers) {
     double sigma = std::max(robust_sigma(params, usable, views), kMinRobustSigmaPx);
     int above = count_above(params, usable, views, options.outlier_threshold * sigma);
@@ -568,6 +644,7 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
         sigma = std::max(robust_sigma(params, usable, views), kMinRobustSigmaPx);
       }
       above = count_above(params, usable, views, options.outlier_threshold * sigma);
+      result.stages.push_back({"robust passes", total_rms(params, usable, views)});
     }
     result.robust_sigma_px = sigma;
     // With no point beyond the threshold after plain least squares, that fit is final.
@@ -614,8 +691,13 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
                         std::to_string(needed_views) + ". Check the corner files, or turn "
                         "outlier rejection off.", start);
       }
-      // The plain least-squares fit on the inliers, warm-started.
-      record(refinement.solve(true));
+      // The plain least-squares fit on the inliers. After a converged fit that lost only
+      // a few points, Gauss-Newton reaches it in a step or two; otherwise Ceres, warm.
+      const bool polished = !robust && result.converged && remaining == static_cast<int>(usable.size()) &&
+                            gauss_newton_polish(views, basis, &usable, &params);
+      if (!polished) record(refinement.solve(true));
+      result.stages.push_back({polished ? "inliers (Gauss-Newton polish)" : "inliers (refinement)",
+                               total_rms(params, usable, views)});
       // Dropped views leave the list (their poses were held).
       std::vector<UsableView> kept;
       for (size_t v = 0; v < usable.size(); ++v) {
@@ -663,7 +745,7 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
 
   // --- Covariance: sigma^2 (J^T J)^-1 with sigma^2 = SSR / (2N - p) ---
   result.num_free_parameters = k + 6 * result.num_used_views;
-  const CovarianceResult cov = camera_covariance(params, usable, views, basis);
+  const CovarianceResult cov = invert_reduced(reduced_system(params, usable, views, basis), basis);
   if (!cov.ok) {
     std::string what = "the data do not determine the camera";
     if (cov.weakest_parameter >= 0) {

@@ -54,7 +54,7 @@ TEST(CalibrateTest, ExactRecoveryFromNoiseFreeViews) {
   }
   EXPECT_EQ(result.estimated_names(),
             (std::vector<std::string>{"fx", "fy", "cx", "cy", "k1", "k2", "k3", "p1", "p2"}));
-  ASSERT_EQ(result.stages.size(), 4u);
+  ASSERT_EQ(result.stages.size(), 5u);  // homographies .. least squares, refinement
   EXPECT_EQ(result.stages.back().name, "refinement");
   EXPECT_EQ(result.camera.image_width(), 0);
 }

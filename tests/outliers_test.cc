@@ -143,6 +143,42 @@ TEST(OutliersTest, OnCleanDataTheResultIsTheLeastSquaresOne) {
   EXPECT_NEAR(a.rms_px, b.rms_px, 1e-9);
 }
 
+TEST(OutliersTest, AFewOutliersGiveTheLeastSquaresFitOfTheInliers) {
+  // Two outliers (4 px, over 10 sigma) in 2640 points: under 0.1%, so no robust passes;
+  // they are removed from the least-squares fit, which is then polished (Gauss-Newton).
+  // It must be the least-squares fit of the inliers, as a plain solve without them gives.
+  Contaminated c = contaminate(6, 0.0);
+  c.views[3].image_points[10] += Eigen::Vector2d(4.0, -1.0);
+  c.views[17].image_points[40] += Eigen::Vector2d(-3.0, 3.0);
+  const CalibrationResult robust = calibrate(c.views);
+  ASSERT_TRUE(robust.ok()) << robust.message;
+  EXPECT_EQ(robust.num_outliers, 2);
+  EXPECT_EQ(robust.views[3].outlier_indices, std::vector<int>{10});
+  EXPECT_EQ(robust.views[17].outlier_indices, std::vector<int>{40});
+  std::vector<std::string> stages;
+  for (const auto& stage : robust.stages) stages.push_back(stage.name);
+  EXPECT_EQ(stages, (std::vector<std::string>{"homographies", "closed form", "distortion",
+                                               "least squares", "inliers (Gauss-Newton polish)",
+                                               "refinement"}));
+
+  std::vector<View> inliers = c.views;
+  for (auto [v, i] : {std::pair<int, int>{3, 10}, {17, 40}}) {
+    inliers[v].board_points.erase(inliers[v].board_points.begin() + i);
+    inliers[v].image_points.erase(inliers[v].image_points.begin() + i);
+  }
+  CalibrationOptions plain;
+  plain.reject_outliers = false;
+  const CalibrationResult reference = calibrate(inliers, plain);
+  ASSERT_TRUE(reference.ok());
+  for (int p = 0; p < kNumCameraParams; ++p) {
+    EXPECT_NEAR(robust.camera.params()[p], reference.camera.params()[p],
+                1e-8 * std::max(1.0, std::abs(reference.camera.params()[p])))
+        << camera_param_names()[p];
+    EXPECT_NEAR(robust.std_dev[p], reference.std_dev[p], 1e-6 * reference.std_dev[p] + 1e-15);
+  }
+  EXPECT_NEAR(robust.rms_px, reference.rms_px, 1e-12);
+}
+
 TEST(OutliersTest, AViewThatIsMostlyOutliersIsDroppedWithAWarning) {
   Contaminated c = contaminate(4, 0.0);
   std::mt19937_64 rng(99);

@@ -96,7 +96,9 @@ const char* status_name(Status status);
 
 /// An intermediate stage of the pipeline and the RMS it reaches, for verbose output.
 struct StageReport {
-  std::string name;  ///< "homographies", "closed form", "distortion", "refinement".
+  /// "homographies", "closed form", "distortion", "least squares", then with outliers
+  /// "robust passes" (when many) and "inliers (...)", and last "refinement" (the result).
+  std::string name;
   double rms_px = 0.0;
 };
 
