@@ -39,6 +39,10 @@ if(CAMCALIB_BUILD_IO)
                       LIBS camcalib::io nlohmann_json::nlohmann_json)
     target_compile_definitions(calib_app_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
     add_dependencies(calib_app_test calib_app)
+    # Issue 5's hostile-input list, run on calib_app; and calibrate() on the same views.
+    camcalib_add_test(hostile_input_test SOURCES hostile_input_test.cc LIBS camcalib::io)
+    target_compile_definitions(hostile_input_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
+    add_dependencies(hostile_input_test calib_app)
   endif()
 endif()
 
