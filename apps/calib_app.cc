@@ -31,6 +31,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <glog/logging.h>
 
 #include "camcalib/calibrate.h"
 #include "camcalib/io/corner_io.h"
@@ -850,6 +851,11 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Ceres logs through glog; every failure reaches the user as calib_app's own one-line
+  // message, so glog's lines ("Terminating: ...") would only be noise on stderr.
+  FLAGS_logtostderr = true;
+  FLAGS_minloglevel = google::GLOG_FATAL;
+  google::InitGoogleLogging(argv[0]);
   // The libraries report failures as values; this is the last line of defence against
   // an exception from the standard library (e.g. std::bad_alloc on a huge input).
   try {

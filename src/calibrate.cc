@@ -424,11 +424,38 @@ bool gauss_newton_polish(const std::vector<View>& views, const Eigen::MatrixXd& 
   return false;
 }
 
+// A failed result: whatever stage was reached, with every number made finite (a
+// stage that met a point behind the camera has an infinite RMS), so that no caller ever
+// sees a NaN or an infinity.
 CalibrationResult fail(CalibrationResult result, Status status, std::string message,
                        Clock::time_point start) {
+  auto finite = [](double& x) {
+    if (!std::isfinite(x)) x = 0.0;
+  };
   result.status = status;
   result.message = std::move(message);
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  finite(result.rms_px);
+  finite(result.initial_rms_px);
+  finite(result.robust_sigma_px);
+  for (auto& stage : result.stages) finite(stage.rms_px);
+  if (!result.camera.params().allFinite()) {
+    result.camera = Camera(CameraParams(result.camera.params().unaryExpr([](double x) {
+                             return std::isfinite(x) ? x : 0.0;
+                           })),
+                           result.camera.image_width(), result.camera.image_height());
+  }
+  if (!result.std_dev.allFinite() || !result.covariance.allFinite()) {
+    result.std_dev.setZero();
+    result.covariance.setZero();
+  }
+  for (auto& view : result.views) {
+    finite(view.rms_px);
+    for (auto& r : view.residuals) {
+      if (!r.allFinite()) r.setZero();
+    }
+    if (!view.T_cam_board.matrix().allFinite()) view.T_cam_board = SE3();
+  }
   return result;
 }
 
@@ -610,6 +637,17 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
   }
   result.stages.push_back({"distortion", total_rms(params, usable, views)});
   result.initial_rms_px = result.stages.back().rms_px;
+  if (!std::isfinite(result.initial_rms_px)) {
+    // Some board point is behind the camera at the start: the refinement cannot begin
+    // (Ceres would reject the first evaluation).
+    return fail(std::move(result), Status::kNoConvergence,
+                std::string("cannot start the refinement: with the ") +
+                    (options.initial_guess ? "initial guess" : "closed-form camera") +
+                    ", some board points lie behind the camera; check that the corners "
+                    "belong to the board points" +
+                    (options.initial_guess ? " and that the guess is for this camera" : ""),
+                start);
+  }
 
   // --- Step 5: joint refinement, robust first when outliers are rejected ---
   const Eigen::MatrixXd basis = free_parameter_basis(options, aspect_ratio, &result.estimated);

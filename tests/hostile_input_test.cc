@@ -927,15 +927,10 @@ TEST(HostileInputOutput, OutputPathThatIsADirectoryLeavesNoTemporaryFile) {
   EXPECT_LT(run.seconds, kTimeLimitSeconds);
 }
 
-// BUG (app/core): Ceres' glog messages reach calib_app's stderr. With --initial-guess and
-// corners that do not fit the guess, stderr holds "WARNING: Logging before
-// InitGoogleLogging() is written to STDERR" and one "E... trust_region_minimizer.cc:71]
-// Terminating: Residual and Jacobian evaluation failed." per solve before the
-// "calib_app: error:" line (exit 4 and no output are right). Reproducer:
-//   calib_app --corners data/left --output left.json
-//   calib_app --corners NOISE --initial-guess left.json --fix-focal --output out.json
-// with NOISE a directory of 6 x 9 grid files of uniformly random pixels. Enable when fixed.
-TEST(HostileInputGlog, DISABLED_InitialGuessWithJunkCornersPrintsOnlyCalibAppLines) {
+// Was a bug (app): Ceres' glog messages ("Terminating: Residual and Jacobian evaluation
+// failed.") reached calib_app's stderr before its own error line, with --initial-guess and
+// corners that do not fit the guess (NOISE: 6 x 9 grid files of random pixels).
+TEST(HostileInputGlog, InitialGuessWithJunkCornersPrintsOnlyCalibAppLines) {
   TempDir tmp;
   const std::string guess = tmp.file("left.json");
   ASSERT_EQ(run_app(tmp, {"--corners", kData, "--output", guess, "--quiet"}).exit_code, 0);
@@ -1170,8 +1165,9 @@ std::vector<ViewSet> hostile_view_sets() {
   };
 }
 
-// A known bug, reproduced by the DISABLED_ tests below: left out here until it is fixed.
-bool known_non_finite(const std::string& set, const std::string& options) {
+// The case that once gave infinities (an initial guess the corners do not fit); it has
+// its own test below as well.
+bool guess_against_noise(const std::string& set, const std::string& options) {
   return set == "pure noise pixels" && options == "guess, fixed focal";
 }
 
@@ -1179,7 +1175,6 @@ TEST(HostileInputLibrary, CalibrateReturnsFiniteNumbersForEveryHostileViewSet) {
   for (const ViewSet& set : hostile_view_sets()) {
     const std::vector<View> views = set.make();
     for (const auto& [name, options] : option_sets()) {
-      if (known_non_finite(set.label, name)) continue;
       SCOPED_TRACE(set.label + ", " + name);
       const CalibrationResult r = calibrate(views, options);
       expect_all_finite(r, views.size());
@@ -1187,17 +1182,15 @@ TEST(HostileInputLibrary, CalibrateReturnsFiniteNumbersForEveryHostileViewSet) {
   }
 }
 
-// BUG (core, src/calibrate.cc): with an initial guess and corners that do not fit it
-// (pure noise), the refinement's first evaluation fails and calibrate() returns
-// kNoConvergence with rms_px, initial_rms_px, the "closed form", "distortion" and
-// "refinement" stage RMS and per-view rms_px all +inf, against calibrate.h ("the numbers
-// hold whatever stage was reached (always finite)"). Enable when fixed.
-TEST(HostileInputLibrary, DISABLED_InitialGuessWithPureNoiseGivesFiniteNumbers) {
+// Was a bug (core): with an initial guess and corners that do not fit it (pure noise),
+// board points start behind the camera and the result held +inf RMS values. Now
+// calibrate() stops before the refinement with a message, and every number is finite.
+TEST(HostileInputLibrary, InitialGuessWithPureNoiseGivesFiniteNumbers) {
   for (const ViewSet& set : hostile_view_sets()) {
     if (set.label != "pure noise pixels") continue;
     const std::vector<View> views = set.make();
     for (const auto& [name, options] : option_sets()) {
-      if (!known_non_finite(set.label, name)) continue;
+      if (!guess_against_noise(set.label, name)) continue;
       const CalibrationResult r = calibrate(views, options);
       expect_all_finite(r, views.size());
     }
