@@ -36,11 +36,12 @@ if(CAMCALIB_BUILD_IO)
                     LIBS camcalib::io nlohmann_json::nlohmann_json)
   if(TARGET calib_app)
     camcalib_add_test(calib_app_test SOURCES calib_app_test.cc
-                      LIBS camcalib::io nlohmann_json::nlohmann_json)
+                      LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
     target_compile_definitions(calib_app_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
     add_dependencies(calib_app_test calib_app)
     # Issue 5's hostile-input list, run on calib_app; and calibrate() on the same views.
-    camcalib_add_test(hostile_input_test SOURCES hostile_input_test.cc LIBS camcalib::io)
+    camcalib_add_test(hostile_input_test SOURCES hostile_input_test.cc
+                      LIBS camcalib::io ${OpenCV_LIBS})
     target_compile_definitions(hostile_input_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
     add_dependencies(hostile_input_test calib_app)
   endif()

@@ -6,6 +6,7 @@ add_library(camcalib_io
   file_util.cc
   detect.cc
   undistort.cc
+  image_codecs.cc
   report.cc
   undistort_dir.cc
 )
@@ -16,8 +17,10 @@ target_include_directories(camcalib_io PUBLIC
 # OpenCV is public (detect.h uses cv types). nlohmann-json is header-only and private to
 # result_io.cc: BUILD_INTERFACE keeps it out of the exported link interface of the static
 # library, so consumers of the package need not find nlohmann_json.
+# Not opencv_imgcodecs: it is loaded on first use (image_codecs.h), since linking it makes
+# the dynamic loader map ~115 more libraries at every start of calib_app (0.2 s).
 target_link_libraries(camcalib_io
-  PUBLIC camcalib::camcalib ${OpenCV_LIBS}
+  PUBLIC camcalib::camcalib opencv_core opencv_imgproc opencv_calib3d ${CMAKE_DL_LIBS}
   PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 target_compile_options(camcalib_io PRIVATE ${CAMCALIB_WARNINGS})
 set_target_properties(camcalib_io PROPERTIES EXPORT_NAME io VERSION ${PROJECT_VERSION})

@@ -18,7 +18,9 @@
 #include <utility>
 
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // The IMREAD_* flags; the functions via image_codecs.h.
+
+#include "image_codecs.h"
 #include <opencv2/imgproc.hpp>
 
 namespace camcalib {
@@ -142,7 +144,7 @@ ImageOutcome process_image(const std::string& path, const std::string& name, cv:
   try {
     // Calibration is of the sensor's pixel grid: an EXIF rotation would turn some views
     // into portrait ones of another size.
-    gray = cv::imread(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION);
+    gray = detail::imread(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION);
   } catch (const std::exception&) {  // cv::Exception is one; decoders may throw on junk
     gray.release();
   }
@@ -430,9 +432,11 @@ DetectDirResult detect_corners_in_dir(const std::string& dir, cv::Size pattern, 
     result.files.push_back(paths[i]);
   }
   if (readable == 0) {
+    std::string why;
+    if (!detail::image_codecs_available(&why)) why = " (" + why + ")";
     result.errors.push_back({dir, 0,
                              "none of the " + std::to_string(names.size()) +
-                                 " image files can be read"});
+                                 " image files can be read" + why});
     result.image_width = result.image_height = 0;
   } else if (result.errors.empty() && result.views.empty()) {
     result.errors.push_back(

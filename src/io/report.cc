@@ -12,7 +12,9 @@
 #include <fstream>
 #include <sstream>
 
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // The IMREAD_* flags; the functions via image_codecs.h.
+
+#include "image_codecs.h"
 #include <opencv2/imgproc.hpp>
 
 #include "camcalib/version.h"
@@ -734,14 +736,14 @@ IoStatus write_report(const std::string& dir, const std::vector<View>& views,
     };
     const int worst = worst_view(result);
     if (worst >= 0 && std::size_t(worst) < options.image_files.size()) {
-      const cv::Mat image = cv::imread(options.image_files[worst], cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+      const cv::Mat image = detail::imread(options.image_files[worst], cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
       if (image.empty()) return fail("cannot read " + options.image_files[worst] + " for the worst view");
       pictures.emplace_back("worst_view.png",
                             draw_view_corners(image, views[worst], result.views[worst], result.camera));
     }
     std::vector<std::string> names;
     for (const auto& [name, picture] : pictures) {
-      if (!cv::imwrite((temp / name).string(), picture)) return fail("cannot write " + name);
+      if (!detail::imwrite((temp / name).string(), picture)) return fail("cannot write " + name);
       names.push_back(name);
     }
     std::ofstream html(temp / "index.html", std::ios::binary);

@@ -12,7 +12,9 @@
 #include <mutex>
 #include <thread>
 
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // The IMREAD_* flags; the functions via image_codecs.h.
+
+#include "image_codecs.h"
 
 #include "camcalib/io/corner_io.h"
 #include "file_util.h"
@@ -36,7 +38,7 @@ cv::Mat read_image(const std::string& path) {
   try {
     // IMREAD_UNCHANGED keeps 16-bit and grey images as they are; no EXIF rotation, as in
     // detection, since the calibration is of the sensor's pixel grid.
-    return cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
+    return detail::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
   } catch (const std::exception&) {
     return cv::Mat();
   }
@@ -70,7 +72,7 @@ ImageJob undistort_one(const std::string& in_path, const std::string& out_path,
     std::vector<int> params;
     const std::string ext = detail::lower_extension(out_path);
     if (ext == ".jpg" || ext == ".jpeg") params = {cv::IMWRITE_JPEG_QUALITY, 95};
-    if (!cv::imencode(ext, undistorted, bytes, params)) {
+    if (!detail::imencode(ext, undistorted, &bytes, params)) {
       job.outcome = Outcome::kWriteFailed;
       job.message = "cannot encode the image as " + ext;
       return job;
