@@ -21,6 +21,11 @@ option(CAMCALIB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 if(CAMCALIB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+  # Under AddressSanitizer Eigen switches to its own aligned allocator (a header before
+  # each block), while Debian's Ceres was built with plain malloc: a matrix allocated in
+  # libceres and freed here (GradientChecker::ProbeResults) would then be freed wrongly.
+  # glibc's and ASan's malloc both align to 16 bytes, which is all Eigen needs here.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # Warnings for our own targets only (never for consumers of the package).
