@@ -117,18 +117,6 @@ void normalise_orientation(const cv::Mat& gray, DetectedCorners* c) {
   }
 }
 
-bool is_image_name(const std::string& name) {
-  const std::string ext = fs::path(name).extension().string();
-  std::string lower;
-  for (char ch : ext) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  static const char* const kExtensions[] = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff",
-                                            ".pgm", ".ppm",  ".pbm", ".pnm", ".webp", ".jp2"};
-  for (const char* e : kExtensions) {
-    if (lower == e) return true;
-  }
-  return false;
-}
-
 // What happened to one image of a directory.
 struct ImageOutcome {
   enum State { kUnreadable, kNoBoard, kFound } state = kUnreadable;
@@ -373,7 +361,7 @@ DetectDirResult detect_corners_in_dir(const std::string& dir, cv::Size pattern, 
     std::error_code status_ec;
     if (!it->is_regular_file(status_ec)) continue;  // subdirectories, sockets, dangling links
     const std::string name = it->path().filename().string();
-    if (is_image_name(name)) {
+    if (detail::is_image_file_name(name)) {
       names.push_back(name);
     } else {
       result.notes.push_back(name + ": not an image file by its extension; not read");

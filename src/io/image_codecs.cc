@@ -1,5 +1,7 @@
 #include "image_codecs.h"
 
+#include "file_util.h"
+
 #include <dlfcn.h>
 
 #include <mutex>
@@ -63,6 +65,16 @@ const Codecs& codecs() {
 }
 
 }  // namespace
+
+bool is_image_file_name(const std::string& name) {
+  static const char* const kExtensions[] = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff",
+                                            ".pgm", ".ppm",  ".pbm", ".pnm", ".webp", ".jp2"};
+  const std::string ext = lower_extension(name);
+  for (const char* e : kExtensions) {
+    if (ext == e) return true;
+  }
+  return false;
+}
 
 bool image_codecs_available(std::string* error) {
   const Codecs& c = codecs();

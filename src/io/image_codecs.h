@@ -14,6 +14,10 @@
 
 namespace camcalib::detail {
 
+/// True when `name` ends in an image extension camcalib reads (.jpg .jpeg .png .bmp .tif
+/// .tiff .pgm .ppm .pbm .pnm .webp .jp2, any case): the files of an image directory.
+bool is_image_file_name(const std::string& name);
+
 /// True when the codecs could be loaded; otherwise `*error` (if given) says why.
 bool image_codecs_available(std::string* error = nullptr);
 

@@ -24,16 +24,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The extensions detect_corners_in_dir() reads (detect.cc), so that the undistorted copies
-// are of the same images that were calibrated from.
-bool is_image_name(const std::string& name) {
-  static const char* const kExtensions[] = {".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff",
-                                            ".pgm", ".ppm",  ".pbm", ".pnm", ".webp", ".jp2"};
-  const std::string ext = detail::lower_extension(name);
-  return std::find_if(std::begin(kExtensions), std::end(kExtensions),
-                      [&](const char* e) { return ext == e; }) != std::end(kExtensions);
-}
-
 cv::Mat read_image(const std::string& path) {
   try {
     // IMREAD_UNCHANGED keeps 16-bit and grey images as they are; no EXIF rotation, as in
@@ -104,7 +94,9 @@ bool list_image_files(const std::string& dir, std::vector<std::string>* names,
     std::error_code status_ec;
     if (!it->is_regular_file(status_ec)) continue;
     const std::string name = it->path().filename().string();
-    if (is_image_name(name)) {
+    // The same images detect_corners_in_dir() reads, so that the copies are of the images
+    // that were calibrated from.
+    if (detail::is_image_file_name(name)) {
       names->push_back(name);
     } else if (ignored) {
       ignored->push_back(name);
