@@ -25,6 +25,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <iomanip>
 #include <iostream>
@@ -427,7 +428,13 @@ std::vector<HostileCase> empty_and_junk_cases() {
                    [](const std::string& root) {
                      const std::string dir = views_dir(root);
                      copy_data(dir);
-                     fs::copy_file(kApp, dir + "/calib_app.txt");
+                     // Its first 4 MiB: a sanitizer build of calib_app is larger than the
+                     // parser's 64 MiB file limit, which is a different case (below).
+                     std::ifstream in(kApp, std::ios::binary);
+                     std::string bytes(4u << 20, '\0');
+                     in.read(&bytes[0], static_cast<std::streamsize>(bytes.size()));
+                     bytes.resize(static_cast<size_t>(in.gcount()));
+                     std::ofstream(dir + "/calib_app.txt", std::ios::binary) << bytes;
                      return dir;
                    },
                    {},

@@ -81,6 +81,7 @@ TEST(OpenCvAgreementTest, SyntheticNoisyViews) {
   const auto views = as_float(scene.views);
   CalibrationOptions options;
   options.reject_outliers = false;  // The same cost as OpenCV's: every point.
+  options.num_threads = 1;          // Deterministic: threaded sums vary in the last bits.
   const CalibrationResult ours = calibrate(views, options);
   ASSERT_TRUE(ours.ok()) << ours.message;
   const OpenCvCalibration theirs = opencv_calibrate(views, cv::Size(1280, 960));
@@ -144,6 +145,7 @@ TEST(OpenCvAgreementTest, OpenCvLeftSampleCorners) {
   options.image_width = 640;
   options.image_height = 480;
   options.reject_outliers = false;  // The same cost as OpenCV's: every point.
+  options.num_threads = 1;          // Deterministic: threaded sums vary in the last bits.
   const CalibrationResult ours = calibrate(views, options);
   ASSERT_TRUE(ours.ok()) << ours.message;
   const OpenCvCalibration theirs = opencv_calibrate(views, cv::Size(640, 480));

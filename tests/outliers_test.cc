@@ -12,6 +12,13 @@
 namespace camcalib {
 namespace {
 
+// Single-threaded, so that every number here is the same from run to run (Ceres'
+// threaded sums vary in the last bits).
+CalibrationResult calibrate_1(const std::vector<View>& views, CalibrationOptions options = {}) {
+  options.num_threads = 1;
+  return calibrate(views, options);
+}
+
 struct Contaminated {
   testing::SyntheticScene scene;
   std::vector<View> views;                  // scene.views with outliers planted
@@ -48,8 +55,8 @@ TEST(OutliersTest, AcceptanceOnThirtyViewsWithThreePercentOutliers) {
   for (unsigned seed : {1u, 2u, 3u}) {
     const Contaminated c = contaminate(seed);
     ASSERT_GT(c.num_planted, 50);
-    const CalibrationResult clean = calibrate(c.scene.views);
-    const CalibrationResult robust = calibrate(c.views);
+    const CalibrationResult clean = calibrate_1(c.scene.views);
+    const CalibrationResult robust = calibrate_1(c.views);
     ASSERT_TRUE(clean.ok() && robust.ok()) << robust.message;
 
     const CameraParams& truth = c.scene.camera.params();
@@ -92,8 +99,8 @@ TEST(OutliersTest, WithoutRejectionTheOutliersPullThePrincipalPoint) {
   const Contaminated c = contaminate(1);
   CalibrationOptions options;
   options.reject_outliers = false;
-  const CalibrationResult plain = calibrate(c.views, options);
-  const CalibrationResult robust = calibrate(c.views);
+  const CalibrationResult plain = calibrate_1(c.views, options);
+  const CalibrationResult robust = calibrate_1(c.views);
   ASSERT_TRUE(plain.ok() && robust.ok());
   const CameraParams& truth = c.scene.camera.params();
   const double plain_error = std::hypot(plain.camera.params()[kCx] - truth[kCx],
@@ -115,7 +122,7 @@ TEST(OutliersTest, CleanGaussianDataLosesUnderOneInAThousand) {
     so.noise_px = 0.3;
     so.seed = seed;
     const auto scene = testing::make_scene(testing::default_synthetic_camera(), so);
-    const CalibrationResult result = calibrate(scene.views);
+    const CalibrationResult result = calibrate_1(scene.views);
     ASSERT_TRUE(result.ok()) << result.message;
     rejected += result.num_outliers;
     total += result.num_points + result.num_outliers;
@@ -130,17 +137,21 @@ TEST(OutliersTest, OnCleanDataTheResultIsTheLeastSquaresOne) {
   so.num_views = 15;
   so.noise_px = 0.3;
   const auto scene = testing::make_scene(testing::default_synthetic_camera(), so);
+  // One thread: Ceres' multi-threaded sums differ in the last bits from run to run, and a
+  // poorly determined k3 can then stop 1e-7 apart; with one thread the runs are the same.
   CalibrationOptions plain;
   plain.reject_outliers = false;
-  const CalibrationResult a = calibrate(scene.views, plain);
-  const CalibrationResult b = calibrate(scene.views);
+  plain.num_threads = 1;
+  CalibrationOptions robust;
+  robust.num_threads = 1;
+  const CalibrationResult a = calibrate_1(scene.views, plain);
+  const CalibrationResult b = calibrate_1(scene.views, robust);
   ASSERT_TRUE(a.ok() && b.ok());
   ASSERT_EQ(b.num_outliers, 0);
   for (int i = 0; i < kNumCameraParams; ++i) {
-    EXPECT_NEAR(a.camera.params()[i], b.camera.params()[i],
-                1e-7 * std::max(1.0, std::abs(a.camera.params()[i])));
+    EXPECT_EQ(a.camera.params()[i], b.camera.params()[i]) << camera_param_names()[i];
   }
-  EXPECT_NEAR(a.rms_px, b.rms_px, 1e-9);
+  EXPECT_EQ(a.rms_px, b.rms_px);
 }
 
 TEST(OutliersTest, AFewOutliersGiveTheLeastSquaresFitOfTheInliers) {
@@ -150,7 +161,7 @@ TEST(OutliersTest, AFewOutliersGiveTheLeastSquaresFitOfTheInliers) {
   Contaminated c = contaminate(6, 0.0);
   c.views[3].image_points[10] += Eigen::Vector2d(4.0, -1.0);
   c.views[17].image_points[40] += Eigen::Vector2d(-3.0, 3.0);
-  const CalibrationResult robust = calibrate(c.views);
+  const CalibrationResult robust = calibrate_1(c.views);
   ASSERT_TRUE(robust.ok()) << robust.message;
   EXPECT_EQ(robust.num_outliers, 2);
   EXPECT_EQ(robust.views[3].outlier_indices, std::vector<int>{10});
@@ -168,7 +179,7 @@ TEST(OutliersTest, AFewOutliersGiveTheLeastSquaresFitOfTheInliers) {
   }
   CalibrationOptions plain;
   plain.reject_outliers = false;
-  const CalibrationResult reference = calibrate(inliers, plain);
+  const CalibrationResult reference = calibrate_1(inliers, plain);
   ASSERT_TRUE(reference.ok());
   for (int p = 0; p < kNumCameraParams; ++p) {
     EXPECT_NEAR(robust.camera.params()[p], reference.camera.params()[p],
@@ -190,7 +201,7 @@ TEST(OutliersTest, AViewThatIsMostlyOutliersIsDroppedWithAWarning) {
   for (size_t i = 1; i < bad.image_points.size(); i += 3) {
     bad.image_points[i] += Eigen::Vector2d(u(rng), u(rng)).normalized() * 25.0;
   }
-  const CalibrationResult result = calibrate(c.views);
+  const CalibrationResult result = calibrate_1(c.views);
   ASSERT_TRUE(result.ok()) << result.message;
   EXPECT_FALSE(result.views[5].used);
   EXPECT_NE(result.views[5].problem.find("outliers"), std::string::npos);

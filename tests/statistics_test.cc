@@ -19,7 +19,9 @@ TEST(StatisticsTest, TruthWithinFewStandardDeviations) {
     so.noise_px = 0.3;
     so.seed = seed;
     const auto scene = testing::make_scene(testing::default_synthetic_camera(), so);
-    const CalibrationResult result = calibrate(scene.views);
+    CalibrationOptions options;
+    options.num_threads = 1;  // Deterministic: threaded sums vary in the last bits.
+    const CalibrationResult result = calibrate(scene.views, options);
     ASSERT_TRUE(result.ok()) << result.message;
     for (int i = 0; i < kNumCameraParams; ++i) {
       if (!result.estimated[i]) continue;
@@ -48,7 +50,9 @@ TEST(StatisticsTest, EmpiricalSpreadMatchesReportedStandardDeviation) {
     for (auto& view : views) {
       for (auto& p : view.image_points) p += Eigen::Vector2d(gauss(rng), gauss(rng));
     }
-    const CalibrationResult result = calibrate(views);
+    CalibrationOptions options;
+    options.num_threads = 1;  // Deterministic: threaded sums vary in the last bits.
+    const CalibrationResult result = calibrate(views, options);
     ASSERT_TRUE(result.ok()) << result.message;
     for (size_t w = 0; w < watched.size(); ++w) {
       const double e = result.camera.params()[watched[w]] - scene.camera.params()[watched[w]];
