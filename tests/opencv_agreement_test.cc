@@ -56,6 +56,17 @@ std::vector<View> as_float(std::vector<View> views) {
   return views;
 }
 
+// The cost OpenCV minimises (every point, no outlier rejection), single-threaded so that
+// the numbers are the same from run to run (threaded sums vary in the last bits).
+CalibrationOptions opencv_equivalent_options(int image_width = 0, int image_height = 0) {
+  CalibrationOptions options;
+  options.image_width = image_width;
+  options.image_height = image_height;
+  options.reject_outliers = false;
+  options.num_threads = 1;
+  return options;
+}
+
 void expect_agreement(const CalibrationResult& ours, const OpenCvCalibration& theirs,
                       double relative) {
   const CameraParams& p = ours.camera.params();
@@ -79,10 +90,7 @@ TEST(OpenCvAgreementTest, SyntheticNoisyViews) {
   so.seed = 77;
   const auto scene = testing::make_scene(testing::default_synthetic_camera(), so);
   const auto views = as_float(scene.views);
-  CalibrationOptions options;
-  options.reject_outliers = false;  // The same cost as OpenCV's: every point.
-  options.num_threads = 1;          // Deterministic: threaded sums vary in the last bits.
-  const CalibrationResult ours = calibrate(views, options);
+  const CalibrationResult ours = calibrate(views, opencv_equivalent_options());
   ASSERT_TRUE(ours.ok()) << ours.message;
   const OpenCvCalibration theirs = opencv_calibrate(views, cv::Size(1280, 960));
   expect_agreement(ours, theirs, 1e-6);
@@ -141,12 +149,7 @@ TEST(OpenCvAgreementTest, OpenCvLeftSampleCorners) {
     ASSERT_EQ(views.back().board_points.size(), 54u) << name;
   }
   views = as_float(views);
-  CalibrationOptions options;
-  options.image_width = 640;
-  options.image_height = 480;
-  options.reject_outliers = false;  // The same cost as OpenCV's: every point.
-  options.num_threads = 1;          // Deterministic: threaded sums vary in the last bits.
-  const CalibrationResult ours = calibrate(views, options);
+  const CalibrationResult ours = calibrate(views, opencv_equivalent_options(640, 480));
   ASSERT_TRUE(ours.ok()) << ours.message;
   const OpenCvCalibration theirs = opencv_calibrate(views, cv::Size(640, 480));
   expect_agreement(ours, theirs, 1e-6);
