@@ -5,3 +5,16 @@ target_link_libraries(calib_bench PRIVATE camcalib::camcalib ${OpenCV_LIBS})
 # tests/support/synthetic.h: the scenes the tests use.
 target_include_directories(calib_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_options(calib_bench PRIVATE ${CAMCALIB_WARNINGS})
+
+# input_bench: calib_app's time on every hostile input (tests/support/hostile_cases.h) and
+# the corner-file parser on 10,000 files (bench/README.md). Not a test.
+if(TARGET calib_app)
+  add_executable(input_bench input_bench.cc)
+  target_link_libraries(input_bench PRIVATE camcalib::io)
+  target_include_directories(input_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_options(input_bench PRIVATE ${CAMCALIB_WARNINGS})
+  target_compile_definitions(input_bench PRIVATE
+    CAMCALIB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
+  add_dependencies(input_bench calib_app)
+endif()

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer target for the corner-file parser with clang (ASan + UBSan) and
-# fuzzes it for a bounded time, starting from the committed seed corpus.
+# fuzzes it for a bounded time, starting from the committed seed corpus (fixed -seed, so a
+# run is reproducible up to how many inputs the time allows).
 #   scripts/fuzz.sh [SECONDS]   (default 60)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,5 +20,5 @@ cmake --build build-fuzz -j"$(nproc)"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 cp fuzz/corpus/corner_parser/* "$work/"
-build-fuzz/corner_parser_fuzzer "$work" -max_total_time="$seconds" -max_len=8192 \
+build-fuzz/corner_parser_fuzzer "$work" -seed=1 -max_total_time="$seconds" -max_len=8192 \
   -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 2>&1 | tail -n 15

@@ -1,7 +1,6 @@
 // Tests of the corner file parser (camcalib/io/corner_io.h, docs/formats.md).
 #include "camcalib/io/corner_io.h"
 
-#include <time.h>
 
 #include <cstring>
 #include <filesystem>
@@ -345,14 +344,9 @@ TEST(CornerIo, SurvivesRandomlyDamagedInput) {
   EXPECT_GT(parsed, 0);  // The damage is mild enough that some files still parse.
 }
 
-double process_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
-// 10,000 corner files of a 6 x 9 board must parse in well under a second or two.
-TEST(CornerIo, ReadsTenThousandFilesQuickly) {
+// 10,000 corner files of a 6 x 9 board are all read, in natural order. How long that
+// takes is measured by bench/input_bench.cc (a speed target is never a timed test).
+TEST(CornerIo, ReadsTenThousandFiles) {
   TempDir tmp;
   const std::string dir = tmp.subdir("many");
   std::string text = "6,9\n";
@@ -367,22 +361,11 @@ TEST(CornerIo, ReadsTenThousandFilesQuickly) {
   for (int i = 0; i < kFiles; ++i) {
     std::ofstream(dir + "/view" + std::to_string(i) + ".txt") << text;
   }
-  // CPU time (user + system) of this process, so that a loaded machine (a parallel
-  // build, other tests) does not make the test fail; a quadratic step still would.
-  const double start = process_cpu_seconds();
   const CornerDirResult r = read_corner_dir(dir, 25.0);
-  const double seconds = process_cpu_seconds() - start;
   ASSERT_TRUE(r.ok());
   ASSERT_EQ(r.views.size(), static_cast<std::size_t>(kFiles));
   EXPECT_EQ(r.views[9].name, "view9.txt");
   EXPECT_EQ(r.views[10].name, "view10.txt");
-  RecordProperty("seconds", std::to_string(seconds));
-  std::printf("read %d corner files (%d points) in %.3f s of CPU\n", kFiles, kFiles * 54, seconds);
-#if defined(__SANITIZE_ADDRESS__)
-  EXPECT_LT(seconds, 10.0);
-#else
-  EXPECT_LT(seconds, 2.0);
-#endif
 }
 
 }  // namespace

@@ -178,6 +178,13 @@ CornerFileResult parse_corner_text(const std::string& file_name, const std::stri
   // A UTF-8 byte order mark, which Windows editors put at the start of text files.
   if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) pos = 3;
   while (pos < size) {
+    // A run of empty lines (a file of nothing but newlines is 64 MiB of them at most)
+    // costs one comparison per line.
+    while (pos < size && text[pos] == '\n') {
+      ++pos;
+      ++line_number;
+    }
+    if (pos == size) break;
     const char* begin = text.data() + pos;
     const void* newline = std::memchr(begin, '\n', size - pos);
     const std::size_t length =

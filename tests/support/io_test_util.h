@@ -1,26 +1,16 @@
 // Helpers for the tests of camcalib::io and calib_app: a per-test temporary directory,
-// whole-file reading and writing, corner files from synthetic views, and running a
-// program with its output captured.
+// and (files.h) whole-file reading and writing, corner files from synthetic views, and
+// running a program with its output captured.
 #pragma once
 
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <charconv>
-#include <cmath>
-#include <fcntl.h>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
-#include <vector>
 
 #include <gtest/gtest.h>
 
-#include "camcalib/calibrate.h"
-
-extern char** environ;
+#include "support/files.h"
 
 namespace camcalib::testing {
 
@@ -58,92 +48,5 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
-
-inline void write_text(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  ASSERT_TRUE(out.good()) << path;
-}
-
-inline std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-/// Shortest decimal that reads back to the same double.
-inline std::string exact(double value) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return std::string(buffer, result.ptr);
-}
-
-/// A view whose board points are (col * square, row * square) on a `cols`-wide grid,
-/// as grid-format text ("rows,cols" then "row,col,u,v").
-inline std::string grid_text(const View& view, int rows, int cols, double square = 1.0) {
-  std::string text = std::to_string(rows) + "," + std::to_string(cols) + "\n";
-  for (std::size_t i = 0; i < view.image_points.size(); ++i) {
-    const long col = std::lround(view.board_points[i].x() / square);
-    const long row = std::lround(view.board_points[i].y() / square);
-    text += std::to_string(row) + "," + std::to_string(col) + "," +
-            exact(view.image_points[i].x()) + "," + exact(view.image_points[i].y()) + "\n";
-  }
-  return text;
-}
-
-/// The same view in the point format ("X Y u v", board units divided by `square`).
-inline std::string point_text(const View& view, double square = 1.0) {
-  std::string text = "# X Y u v\n";
-  for (std::size_t i = 0; i < view.image_points.size(); ++i) {
-    text += exact(view.board_points[i].x() / square) + " " +
-            exact(view.board_points[i].y() / square) + " " + exact(view.image_points[i].x()) +
-            " " + exact(view.image_points[i].y()) + "\n";
-  }
-  return text;
-}
-
-/// Exit code and captured output of a program run.
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-/// Runs `program` with `args` (no shell), stdout and stderr captured through files in
-/// `scratch_dir`.
-inline RunResult run_program(const std::string& program, const std::vector<std::string>& args,
-                             const std::string& scratch_dir) {
-  const std::string out_path = scratch_dir + "/.stdout";
-  const std::string err_path = scratch_dir + "/.stderr";
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  std::vector<std::string> argv_strings;
-  argv_strings.push_back(program);
-  argv_strings.insert(argv_strings.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& s : argv_strings) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  RunResult result;
-  pid_t pid = 0;
-  if (posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ) == 0) {
-    int status = 0;
-    if (waitpid(pid, &status, 0) == pid && WIFEXITED(status)) {
-      result.exit_code = WEXITSTATUS(status);
-    } else {
-      result.exit_code = -2;  // Killed by a signal: a crash.
-    }
-  }
-  posix_spawn_file_actions_destroy(&actions);
-  result.out = read_text(out_path);
-  result.err = read_text(err_path);
-  std::filesystem::remove(out_path);
-  std::filesystem::remove(err_path);
-  return result;
-}
 
 }  // namespace camcalib::testing
