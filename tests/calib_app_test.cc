@@ -610,6 +610,28 @@ TEST(CalibAppImages, ProgressIsPlainLinesOffATerminalAndNothingWhenQuiet) {
   EXPECT_EQ(quiet.err, "");
 }
 
+// On a terminal the progress is one bar, redrawn in place ("\r") with the count and the
+// ETA, and cleared before the messages after it; --quiet prints nothing there either.
+TEST(CalibAppImages, ProgressIsABarOnATerminal) {
+  TempDir tmp;
+  const std::string dir = mixed_image_dir(tmp);
+  const RunResult run = testing::run_program_on_terminal(
+      kApp, args_with({"--images", dir, "--detector", "classic"}, kImageArgs), tmp.path().string());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  // The last redraw is always drawn: the full bar with 6/6.
+  EXPECT_THAT(run.err, HasSubstr("\rdetect [##############################] 6/6  ETA 0s"));
+  EXPECT_THAT(run.err, HasSubstr("\r" + std::string(78, ' ') + "\r"));  // Cleared.
+  EXPECT_THAT(run.err, Not(HasSubstr("calib_app: detect ")));           // No plain lines.
+  EXPECT_THAT(run.err, HasSubstr("blank.png"));  // Named as the image without a board.
+  EXPECT_THAT(run.out, HasSubstr("fx"));         // The summary still goes to stdout.
+  const RunResult quiet = testing::run_program_on_terminal(
+      kApp, args_with({"--images", dir, "--detector", "classic", "--quiet"}, kImageArgs),
+      tmp.path().string());
+  EXPECT_EQ(quiet.exit_code, 0);
+  EXPECT_EQ(quiet.out, "");
+  EXPECT_EQ(quiet.err, "");
+}
+
 bool is_png_file(const std::string& path) {
   const std::string bytes = read_text(path);
   return bytes.size() > 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0;

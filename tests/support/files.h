@@ -3,10 +3,12 @@
 // output captured.
 #pragma once
 
+#include <pty.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <fcntl.h>
@@ -109,6 +111,58 @@ inline RunResult run_program(const std::string& program, const std::vector<std::
   result.err = read_text(err_path);
   std::filesystem::remove(out_path);
   std::filesystem::remove(err_path);
+  return result;
+}
+
+/// Runs `program` with `args` (no shell) with its stderr on a pseudo-terminal, as when a
+/// user runs it in a terminal; stdout is captured through a file in `scratch_dir`.
+/// `err` is what the terminal received (the terminal turns "\n" into "\r\n").
+inline RunResult run_program_on_terminal(const std::string& program,
+                                         const std::vector<std::string>& args,
+                                         const std::string& scratch_dir) {
+  RunResult result;
+  int master = -1, slave = -1;
+  if (openpty(&master, &slave, nullptr, nullptr, nullptr) != 0) return result;
+  const std::string out_path = scratch_dir + "/.stdout";
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
+  posix_spawn_file_actions_adddup2(&actions, slave, 2);
+  posix_spawn_file_actions_addclose(&actions, master);
+  std::vector<std::string> argv_strings;
+  argv_strings.push_back(program);
+  argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& s : argv_strings) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const bool spawned =
+      posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ) == 0;
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(slave);  // The child holds the only slave end: reads end (EIO) when it exits.
+  if (spawned) {
+    char buffer[4096];
+    while (true) {
+      const ssize_t n = ::read(master, buffer, sizeof buffer);
+      if (n > 0) {
+        result.err.append(buffer, static_cast<std::size_t>(n));
+      } else if (n < 0 && errno == EINTR) {
+        continue;
+      } else {
+        break;
+      }
+    }
+    int status = 0;
+    if (waitpid(pid, &status, 0) == pid && WIFEXITED(status)) {
+      result.exit_code = WEXITSTATUS(status);
+    } else {
+      result.exit_code = -2;
+    }
+  }
+  ::close(master);
+  result.out = read_text(out_path);
+  std::filesystem::remove(out_path);
   return result;
 }
 
