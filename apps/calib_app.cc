@@ -247,12 +247,18 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
       ->type_name("SIZE")
       ->capture_default_str()
       ->check([](const std::string& text) {
-        // Same bound as the parser's on any number (CornerReadLimits::max_abs_value).
-        char* end = nullptr;
-        const double value = std::strtod(text.c_str(), &end);
-        return *end == '\0' && std::isfinite(value) && value > 0 && value <= 1e12
+        // A number as the corner files write them (docs/formats.md: decimal, optional
+        // sign and exponent; no hex, no white space), with the parser's bound on any
+        // number (CornerReadLimits::max_abs_value).
+        const char* first = text.data();
+        const char* last = first + text.size();
+        if (first != last && *first == '+') ++first;
+        double value = 0.0;
+        const auto [end, ec] = std::from_chars(first, last, value);
+        return ec == std::errc() && end == last && std::isfinite(value) && value > 0 &&
+                       value <= 1e12
                    ? std::string()
-                   : "'" + text + "' is not a positive size (at most 1e12)";
+                   : "'" + text + "' is not a positive decimal number of at most 1e12";
       });
   std::string image_size;
   input->add_option("--image-size", image_size, "Image size in pixels, e.g. 640x480")

@@ -335,9 +335,9 @@ inline std::vector<HostileCase> square_cases() {
   const std::vector<std::pair<const char*, const char*>> values = {
       {"Zero", "0"}, {"MinusZero", "-0"}, {"Negative", "-25"}, {"TinyNegative", "-1e-300"},
       {"NaN", "nan"}, {"Inf", "inf"}, {"1e300", "1e300"}, {"AboveTheLimit", "1e13"},
-      {"Underflow", "1e-400"}, {"Empty", ""}, {"WithUnit", "25mm"}};
-  // Not here: "0x19" and " 25" are accepted (strtod reads hex and leading white space),
-  // unlike the corner files' numbers (docs/formats.md: no hex); reported, not encoded.
+      {"Underflow", "1e-400"}, {"Empty", ""}, {"WithUnit", "25mm"},
+      // Numbers as the corner files write them (docs/formats.md): no hex, no white space.
+      {"Hex", "0x19"}, {"LeadingSpace", " 25"}, {"TrailingSpace", "25 "}, {"Comma", "2,5"}};
   for (const auto& [name, value] : values) {
     const std::string label = std::string("Square_") + name;
     cases.push_back({label,
