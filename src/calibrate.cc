@@ -463,9 +463,9 @@ std::string view_label(const View& view, size_t index) {
   return view.name.empty() ? "view " + std::to_string(index) : "view " + view.name;
 }
 
-}  // namespace
-
-CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOptions& options) {
+// calibrate() on board points in units whose size is of order 1 (see calibrate()).
+CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
+                                           const CalibrationOptions& options) {
   const auto start = Clock::now();
   CalibrationResult result;
   result.camera.set_image_size(options.image_width, options.image_height);
@@ -808,6 +808,45 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
   result.message = "calibrated from " + std::to_string(result.num_used_views) + " views and " +
                    std::to_string(result.num_points) + " points, RMS " +
                    format_px(result.rms_px) + " px per point";
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+// The power of two nearest the largest finite board coordinate (1 if there is none):
+// dividing by it is exact, and leaves the board points within [-1.5, 1.5].
+double board_unit(const std::vector<View>& views) {
+  double largest = 0.0;
+  for (const View& view : views) {
+    for (const Eigen::Vector2d& b : view.board_points) {
+      if (b.allFinite()) largest = std::max(largest, b.cwiseAbs().maxCoeff());
+    }
+  }
+  if (!(largest > 0.0) || !std::isfinite(largest)) return 1.0;
+  int exponent = 0;
+  std::frexp(largest * (4.0 / 3.0), &exponent);  // largest * 4/3 in [2^(e-1), 2^e).
+  return std::ldexp(1.0, exponent - 1);
+}
+
+}  // namespace
+
+// The problem is the same in any unit of the board (a pose's translation scales with it,
+// nothing else does), but its numbers are not: squares of 1e-12 or 1e12 units put the
+// homographies and the translations far from 1 and the solver's tolerances out of
+// reach. So the board points are divided by a power of two near their size (exact in
+// floating point, and a no-op for boards of about one unit) and the translations
+// multiplied back: the result does not depend on the unit.
+CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOptions& options) {
+  const auto start = Clock::now();
+  const double unit = board_unit(views);
+  if (unit == 1.0) return calibrate_in_board_units(views, options);
+  std::vector<View> scaled = views;
+  for (View& view : scaled) {
+    for (Eigen::Vector2d& b : view.board_points) b /= unit;
+  }
+  CalibrationResult result = calibrate_in_board_units(scaled, options);
+  for (ViewResult& view : result.views) {
+    view.T_cam_board = SE3(view.T_cam_board.quaternion(), unit * view.T_cam_board.translation());
+  }
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;
 }

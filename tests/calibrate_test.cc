@@ -59,6 +59,46 @@ TEST(CalibrateTest, ExactRecoveryFromNoiseFreeViews) {
   EXPECT_EQ(result.camera.image_width(), 0);
 }
 
+// The unit of the board does not matter: the same views with the board in units 1e-300
+// to 1e12 times as large give the same camera, the same residuals and standard
+// deviations, and translations in the new unit. Powers of two give identical numbers
+// (calibrate() divides by one, exactly). Other factors round differently, so they agree
+// to the solver's stopping point: within 1e-5 of each parameter's standard deviation
+// (the poorly determined k3 moves most, about 1e-6 of its value).
+TEST(CalibrateTest, ResultDoesNotDependOnTheBoardUnit) {
+  const auto scene = scene_with(12, false, 0.3, 4);
+  CalibrationOptions options;
+  options.num_threads = 1;
+  const CalibrationResult reference = calibrate(scene.views, options);
+  ASSERT_TRUE(reference.ok()) << reference.message;
+  for (const double unit : {0x1p-40, 0x1p30, 1e-300, 1e-12, 1e-3, 25.0, 1e9, 1e12}) {
+    SCOPED_TRACE(unit);
+    std::vector<View> views = scene.views;
+    for (View& view : views) {
+      for (auto& b : view.board_points) b *= unit;
+    }
+    const CalibrationResult result = calibrate(views, options);
+    ASSERT_TRUE(result.ok()) << result.message;
+    int exponent = 0;
+    const bool power_of_two = std::frexp(unit, &exponent) == 0.5;
+    const double tolerance = power_of_two ? 0.0 : 1e-6;
+    for (int i = 0; i < kNumCameraParams; ++i) {
+      EXPECT_NEAR(result.camera.params()[i], reference.camera.params()[i],
+                  power_of_two ? 0.0 : 1e-5 * reference.std_dev[i])
+          << camera_param_names()[i];
+    }
+    expect_params_near(result.std_dev, reference.std_dev, tolerance);
+    EXPECT_NEAR(result.rms_px, reference.rms_px, tolerance * reference.rms_px);
+    for (size_t v = 0; v < views.size(); ++v) {
+      const SE3& T = result.views[v].T_cam_board;
+      const SE3& T_ref = reference.views[v].T_cam_board;
+      EXPECT_LE((T.translation() / unit - T_ref.translation()).norm(),
+                tolerance * T_ref.translation().norm());
+      EXPECT_LE((T.rotation() - T_ref.rotation()).norm(), tolerance);
+    }
+  }
+}
+
 TEST(CalibrateTest, ExactRecoveryWithFreeSkew) {
   const auto scene = scene_with(12, /*skew=*/true);
   CalibrationOptions options;

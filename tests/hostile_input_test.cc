@@ -37,6 +37,7 @@
 
 #include "camcalib/calibrate.h"
 #include "camcalib/io/corner_io.h"
+#include "camcalib/io/result_io.h"
 #include "support/hostile_cases.h"
 #include "support/io_test_util.h"
 #include "support/synthetic.h"
@@ -291,11 +292,30 @@ void expect_finite_success_or_clean_failure(const TempDir& tmp, const std::strin
   }
 }
 
-TEST(HostileInputExtremes, TinyAndHugeSquareSizes) {
-  for (const char* square : {"1e-300", "1e-12", "1e12"}) {
+// The square size is a unit: any allowed one calibrates, to the same camera (to the
+// solver's stopping point, see calibrate_test's ResultDoesNotDependOnTheBoardUnit).
+TEST(HostileInputExtremes, TinyAndHugeSquareSizesGiveTheSameCamera) {
+  TempDir tmp;
+  const auto calibrate_with = [&](const std::string& square) {
+    const std::string out = tmp.file("camera.json");
+    fs::remove(out);
+    const RunResult run = run_app(tmp, {"--corners", kData, "--square", square, "--threads", "1",
+                                        "--quiet", "--output", out});
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    const std::string json = testing::read_text(out);
+    EXPECT_FALSE(has_non_finite_text(json)) << json;
+    const CalibrationFile file = read_calibration(out);
+    EXPECT_TRUE(file.ok());
+    return file.camera.params();
+  };
+  const CameraParams reference = calibrate_with("1");
+  for (const char* square : {"1e-300", "1e-12", "0.025", "25", "1e12"}) {
     SCOPED_TRACE(square);
-    TempDir tmp;
-    expect_finite_success_or_clean_failure(tmp, kData, {"--square", square});
+    const CameraParams params = calibrate_with(square);
+    for (int i = 0; i < kNumCameraParams; ++i) {
+      EXPECT_NEAR(params[i], reference[i], 1e-6 * std::max(1.0, std::abs(reference[i])))
+          << camera_param_names()[i];
+    }
   }
 }
 
