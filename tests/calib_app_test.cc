@@ -617,6 +617,7 @@ TEST(CalibAppImages, ProgressIsABarOnATerminal) {
   const std::string dir = mixed_image_dir(tmp);
   const RunResult run = testing::run_program_on_terminal(
       kApp, args_with({"--images", dir, "--detector", "classic"}, kImageArgs), tmp.path().string());
+  if (run.exit_code == testing::kNoTerminal) GTEST_SKIP() << "no pseudo-terminal (openpty failed)";
   ASSERT_EQ(run.exit_code, 0) << run.err;
   // The last redraw is always drawn: the full bar with 6/6.
   EXPECT_THAT(run.err, HasSubstr("\rdetect [##############################] 6/6  ETA 0s"));

@@ -117,12 +117,17 @@ inline RunResult run_program(const std::string& program, const std::vector<std::
 /// Runs `program` with `args` (no shell) with its stderr on a pseudo-terminal, as when a
 /// user runs it in a terminal; stdout is captured through a file in `scratch_dir`.
 /// `err` is what the terminal received (the terminal turns "\n" into "\r\n").
+/// `exit_code` is kNoTerminal when the system has no pseudo-terminal to give.
+constexpr int kNoTerminal = -3;
 inline RunResult run_program_on_terminal(const std::string& program,
                                          const std::vector<std::string>& args,
                                          const std::string& scratch_dir) {
   RunResult result;
   int master = -1, slave = -1;
-  if (openpty(&master, &slave, nullptr, nullptr, nullptr) != 0) return result;
+  if (openpty(&master, &slave, nullptr, nullptr, nullptr) != 0) {
+    result.exit_code = kNoTerminal;
+    return result;
+  }
   const std::string out_path = scratch_dir + "/.stdout";
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
