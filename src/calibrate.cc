@@ -1,12 +1,14 @@
 #include "camcalib/calibrate.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -107,7 +109,6 @@ Eigen::MatrixXd free_parameter_basis(const CalibrationOptions& options, double a
   return basis;
 }
 
-// Sum of squared reprojection errors of one view; infinity if a point is behind the camera.
 // Sum of squared reprojection errors over the inliers of one view (infinity if a
 // point is behind the camera); `residuals`, if given, receives every point's residual.
 double view_ssr(const CameraParams& params, const UsableView& usable, const View& view,
@@ -296,49 +297,101 @@ struct ReducedSystem {
   std::vector<Vector6d> g_p;                                    // per view
 };
 
+// Runs body(chunk) for every chunk in [0, num_chunks) on up to `num_threads` threads (0:
+// all cores). The caller fixes the chunks, so sums kept per chunk and added in chunk
+// order give the same bits whatever the number of threads.
+template <typename Body>
+void parallel_chunks(int num_chunks, int num_threads, const Body& body) {
+  int threads = num_threads > 0 ? num_threads
+                                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::min(threads, num_chunks);
+  if (threads <= 1) {
+    for (int c = 0; c < num_chunks; ++c) body(c);
+    return;
+  }
+  std::atomic<int> next{0};
+  const auto worker = [&] {
+    for (int c = next.fetch_add(1); c < num_chunks; c = next.fetch_add(1)) body(c);
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<size_t>(threads - 1));
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+}
+
 ReducedSystem reduced_system(const CameraParams& params, const std::vector<UsableView>& usable,
-                             const std::vector<View>& views, const Eigen::MatrixXd& basis) {
+                             const std::vector<View>& views, const Eigen::MatrixXd& basis,
+                             int num_threads) {
   using Matrix10 = Eigen::Matrix<double, kNumCameraParams, kNumCameraParams>;
   using Vector10 = Eigen::Matrix<double, kNumCameraParams, 1>;
+  // What one chunk of views adds to the camera block.
+  struct Partial {
+    Matrix10 S = Matrix10::Zero();
+    Vector10 g_c = Vector10::Zero();
+    double ssr = 0.0;
+    bool ok = true;
+  };
+  constexpr int kViewsPerChunk = 32;
+  const int num_views = static_cast<int>(usable.size());
+  const int num_chunks = (num_views + kViewsPerChunk - 1) / kViewsPerChunk;
   ReducedSystem system;
-  Matrix10 S = Matrix10::Zero();
-  Vector10 g_c = Vector10::Zero();
   system.H_pp.resize(usable.size());
   system.H_pc.resize(usable.size());
   system.g_p.resize(usable.size());
-  for (size_t v = 0; v < usable.size(); ++v) {
-    const UsableView& u = usable[v];
-    const View& view = views[u.index];
-    Eigen::Matrix<double, 6, 6> H_pp = Eigen::Matrix<double, 6, 6>::Zero();
-    ReducedSystem::Matrix6x10 H_pc = ReducedSystem::Matrix6x10::Zero();
-    Vector6d g_p = Vector6d::Zero();
-    for (size_t i = 0; i < view.board_points.size(); ++i) {
-      if (!u.inlier[i]) continue;
-      const Eigen::Vector2d& board = view.board_points[i];
-      const Eigen::Vector3d p_cam = u.T_cam_board * Eigen::Vector3d(board.x(), board.y(), 0.0);
-      Eigen::Vector2d pixel;
-      Eigen::Matrix<double, 2, kNumCameraParams> J_c;
-      Eigen::Matrix<double, 2, 3> J_point;
-      if (!project_point(params, p_cam, &pixel, &J_c, &J_point)) return system;
-      const Eigen::Vector2d r = pixel - view.image_points[i];
-      // d P_cam / d delta = [I, -[P_cam]_x] for the left perturbation.
-      Eigen::Matrix<double, 2, 6> J_p;
-      J_p.leftCols<3>() = J_point;
-      J_p.rightCols<3>() = -J_point * skew(p_cam);
-      H_pp.noalias() += J_p.transpose() * J_p;
-      H_pc.noalias() += J_p.transpose() * J_c;
-      g_p.noalias() += J_p.transpose() * r;
-      S.noalias() += J_c.transpose() * J_c;
-      g_c.noalias() += J_c.transpose() * r;
-      system.ssr += r.squaredNorm();
+  std::vector<Partial> partials(static_cast<size_t>(num_chunks));
+  parallel_chunks(num_chunks, num_threads, [&](int chunk) {
+    Partial& partial = partials[static_cast<size_t>(chunk)];
+    const int end = std::min(num_views, (chunk + 1) * kViewsPerChunk);
+    for (int v = chunk * kViewsPerChunk; v < end; ++v) {
+      const UsableView& u = usable[static_cast<size_t>(v)];
+      const View& view = views[u.index];
+      Eigen::Matrix<double, 6, 6> H_pp = Eigen::Matrix<double, 6, 6>::Zero();
+      ReducedSystem::Matrix6x10 H_pc = ReducedSystem::Matrix6x10::Zero();
+      Vector6d g_p = Vector6d::Zero();
+      for (size_t i = 0; i < view.board_points.size(); ++i) {
+        if (!u.inlier[i]) continue;
+        const Eigen::Vector2d& board = view.board_points[i];
+        const Eigen::Vector3d p_cam = u.T_cam_board * Eigen::Vector3d(board.x(), board.y(), 0.0);
+        Eigen::Vector2d pixel;
+        Eigen::Matrix<double, 2, kNumCameraParams> J_c;
+        Eigen::Matrix<double, 2, 3> J_point;
+        if (!project_point(params, p_cam, &pixel, &J_c, &J_point)) {
+          partial.ok = false;
+          return;
+        }
+        const Eigen::Vector2d r = pixel - view.image_points[i];
+        // d P_cam / d delta = [I, -[P_cam]_x] for the left perturbation.
+        Eigen::Matrix<double, 2, 6> J_p;
+        J_p.leftCols<3>() = J_point;
+        J_p.rightCols<3>() = -J_point * skew(p_cam);
+        H_pp.noalias() += J_p.transpose() * J_p;
+        H_pc.noalias() += J_p.transpose() * J_c;
+        g_p.noalias() += J_p.transpose() * r;
+        partial.S.noalias() += J_c.transpose() * J_c;
+        partial.g_c.noalias() += J_c.transpose() * r;
+        partial.ssr += r.squaredNorm();
+      }
+      auto& ldlt = system.H_pp[static_cast<size_t>(v)];
+      ldlt.compute(H_pp);
+      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+        partial.ok = false;
+        return;
+      }
+      const ReducedSystem::Matrix6x10 H_pp_inv_H_pc = ldlt.solve(H_pc);
+      partial.S.noalias() -= H_pc.transpose() * H_pp_inv_H_pc;
+      partial.g_c.noalias() -= H_pp_inv_H_pc.transpose() * g_p;
+      system.H_pc[static_cast<size_t>(v)] = H_pc;
+      system.g_p[static_cast<size_t>(v)] = g_p;
     }
-    system.H_pp[v].compute(H_pp);
-    if (system.H_pp[v].info() != Eigen::Success || !system.H_pp[v].isPositive()) return system;
-    const ReducedSystem::Matrix6x10 H_pp_inv_H_pc = system.H_pp[v].solve(H_pc);
-    S.noalias() -= H_pc.transpose() * H_pp_inv_H_pc;
-    g_c.noalias() -= H_pp_inv_H_pc.transpose() * g_p;
-    system.H_pc[v] = H_pc;
-    system.g_p[v] = g_p;
+  });
+  Matrix10 S = Matrix10::Zero();
+  Vector10 g_c = Vector10::Zero();
+  for (const Partial& partial : partials) {
+    if (!partial.ok) return system;
+    S += partial.S;
+    g_c += partial.g_c;
+    system.ssr += partial.ssr;
   }
   system.S = basis.transpose() * S * basis;
   system.b = basis.transpose() * g_c;
@@ -385,43 +438,61 @@ CovarianceResult invert_reduced(const ReducedSystem& system, const Eigen::Matrix
 }
 
 // Gauss-Newton from a point next to the least-squares minimum (after a few outliers
-// were removed from a converged fit): quadratic convergence, no Ceres set-up. Returns
-// false, leaving everything as it was, if a step fails to lower the cost; the caller then
+// were removed from a converged fit), no Ceres set-up. Each iteration is one pass over
+// the points (reduced_system), whose sum of squares also checks the previous step.
+// It stops at the minimum as Ceres' tolerances define it: a step below 1e-12 (relative
+// for the camera), or a step that the Gauss-Newton model predicts to lower the sum of
+// squares by at most 1e-15 of it (taken, then the last). Returns true there, with
+// `*final_system` the system of the last step's start (for the covariance: the step is
+// below what changes a standard deviation); false, with everything as it was, if a step
+// fails to lower the cost or 10 iterations do not reach the minimum: the caller then
 // runs the full solver.
 bool gauss_newton_polish(const std::vector<View>& views, const Eigen::MatrixXd& basis,
-                         std::vector<UsableView>* usable, CameraParams* params) {
+                         int num_threads, std::vector<UsableView>* usable, CameraParams* params,
+                         std::optional<ReducedSystem>* final_system) {
   const int k = static_cast<int>(basis.cols());
+  const CameraParams start_params = *params;
+  std::vector<SE3> start_poses;
+  for (const auto& u : *usable) start_poses.push_back(u.T_cam_board);
+  const auto give_up = [&] {
+    *params = start_params;
+    for (size_t v = 0; v < usable->size(); ++v) (*usable)[v].T_cam_board = start_poses[v];
+    return false;
+  };
+  double previous_ssr = std::numeric_limits<double>::infinity();
   for (int iteration = 0; iteration < 10; ++iteration) {
-    const ReducedSystem system = reduced_system(*params, *usable, views, basis);
+    ReducedSystem system = reduced_system(*params, *usable, views, basis, num_threads);
+    if (!system.ok || !(system.ssr <= previous_ssr * (1.0 + 1e-12))) return give_up();
     const CovarianceResult inverse = invert_reduced(system, basis);
-    if (!inverse.ok) return false;
+    if (!inverse.ok) return give_up();
     const Eigen::VectorXd dc = k > 0 ? Eigen::VectorXd(-inverse.covariance_tangent * system.b)
                                      : Eigen::VectorXd();
     const CameraParams camera_step = k > 0 ? CameraParams(basis * dc) : CameraParams::Zero();
     std::vector<Vector6d> pose_steps(usable->size());
     double step_norm = camera_step.cwiseQuotient(params->cwiseAbs().cwiseMax(1.0)).norm();
+    // g^T H^-1 g by blocks: the reduced camera part plus each view's pose part.
+    double predicted_decrease = k > 0 ? -dc.dot(system.b) : 0.0;
     for (size_t v = 0; v < usable->size(); ++v) {
       pose_steps[v] = -system.H_pp[v].solve(system.g_p[v] + system.H_pc[v] * camera_step);
       step_norm = std::max(step_norm, pose_steps[v].norm());
+      predicted_decrease += system.g_p[v].dot(system.H_pp[v].solve(system.g_p[v]));
     }
-    if (!std::isfinite(step_norm)) return false;
-    if (step_norm < 1e-12) return true;  // At the minimum, to rounding.
-    const CameraParams old_params = *params;
-    std::vector<SE3> old_poses;
-    for (auto& u : *usable) old_poses.push_back(u.T_cam_board);
+    if (!std::isfinite(step_norm) || !std::isfinite(predicted_decrease)) return give_up();
+    if (step_norm < 1e-12) {  // At the minimum, to rounding.
+      *final_system = std::move(system);
+      return true;
+    }
     *params += camera_step;
     for (size_t v = 0; v < usable->size(); ++v) {
       (*usable)[v].T_cam_board = SE3::exp(pose_steps[v]) * (*usable)[v].T_cam_board;
     }
-    double ssr = 0.0;
-    for (const auto& u : *usable) ssr += view_ssr(*params, u, views[u.index]);
-    if (!(ssr <= system.ssr * (1.0 + 1e-12))) {
-      *params = old_params;
-      for (size_t v = 0; v < usable->size(); ++v) (*usable)[v].T_cam_board = old_poses[v];
-      return false;
+    if (predicted_decrease <= 1e-15 * system.ssr) {
+      *final_system = std::move(system);
+      return true;
     }
+    previous_ssr = system.ssr;
   }
-  return false;
+  return give_up();
 }
 
 // A failed result: whatever stage was reached, with every number made finite (a
@@ -504,6 +575,34 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   }
 
   // --- Step 1: homographies; views that cannot give one are set aside ---
+  // Estimated for every well-formed view on all cores (independent views, fixed chunks),
+  // then taken in view order below, where malformed input stops everything.
+  struct HomographyEstimate {
+    bool collinear = false;
+    std::optional<HomographyResult> h;
+  };
+  std::vector<HomographyEstimate> estimates(views.size());
+  constexpr int kViewsPerChunk = 32;
+  const int num_chunks = static_cast<int>((views.size() + kViewsPerChunk - 1) / kViewsPerChunk);
+  parallel_chunks(num_chunks, options.num_threads, [&](int chunk) {
+    const size_t end = std::min(views.size(), static_cast<size_t>(chunk + 1) * kViewsPerChunk);
+    for (size_t i = static_cast<size_t>(chunk) * kViewsPerChunk; i < end; ++i) {
+      const View& view = views[i];
+      if (view.board_points.size() != view.image_points.size() || view.board_points.size() < 4) {
+        continue;
+      }
+      bool finite = true;
+      for (size_t j = 0; j < view.board_points.size() && finite; ++j) {
+        finite = view.board_points[j].allFinite() && view.image_points[j].allFinite();
+      }
+      if (!finite) continue;
+      estimates[i].collinear =
+          points_are_collinear(view.board_points) || points_are_collinear(view.image_points);
+      if (!estimates[i].collinear) {
+        estimates[i].h = estimate_homography(view.board_points, view.image_points);
+      }
+    }
+  });
   std::vector<UsableView> usable;
   int too_few = 0, collinear = 0;
   std::vector<Eigen::Matrix3d> homographies;
@@ -530,12 +629,11 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
       vr.problem = "has " + std::to_string(view.board_points.size()) +
                    " points, at least 4 are needed";
       ++too_few;
-    } else if (points_are_collinear(view.board_points) ||
-               points_are_collinear(view.image_points)) {
+    } else if (estimates[i].collinear) {
       vr.problem = "its points lie on one line";
       ++collinear;
     } else {
-      const HomographyResult h = estimate_homography(view.board_points, view.image_points);
+      const HomographyResult& h = *estimates[i].h;
       if (!h.ok) {
         vr.problem = h.problem;
         ++collinear;
@@ -656,6 +754,8 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   // every point rejected against a zero sigma.
   constexpr double kMinRobustSigmaPx = 0.01;
   Refinement refinement(views, basis, options, &usable, &params);
+  // The reduced system at the final point, when the last step computed it.
+  std::optional<ReducedSystem> final_system;
   auto record = [&result](const ceres::Solver::Summary& summary) {
     result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
     result.converged = summary.termination_type == ceres::CONVERGENCE;
@@ -732,7 +832,8 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
       // The plain least-squares fit on the inliers. After a converged fit that lost only
       // a few points, Gauss-Newton reaches it in a step or two; otherwise Ceres, warm.
       const bool polished = !robust && result.converged && remaining == static_cast<int>(usable.size()) &&
-                            gauss_newton_polish(views, basis, &usable, &params);
+                            gauss_newton_polish(views, basis, options.num_threads, &usable,
+                                                &params, &final_system);
       if (!polished) record(refinement.solve(true));
       result.stages.push_back({polished ? "inliers (Gauss-Newton polish)" : "inliers (refinement)",
                                total_rms(params, usable, views)});
@@ -783,7 +884,8 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
 
   // --- Covariance: sigma^2 (J^T J)^-1 with sigma^2 = SSR / (2N - p) ---
   result.num_free_parameters = k + 6 * result.num_used_views;
-  const CovarianceResult cov = invert_reduced(reduced_system(params, usable, views, basis), basis);
+  if (!final_system) final_system = reduced_system(params, usable, views, basis, options.num_threads);
+  const CovarianceResult cov = invert_reduced(*final_system, basis);
   if (!cov.ok) {
     std::string what = "the data do not determine the camera";
     if (cov.weakest_parameter >= 0) {
