@@ -297,21 +297,30 @@ struct ReducedSystem {
   std::vector<Vector6d> g_p;                                    // per view
 };
 
-// Runs body(chunk) for every chunk in [0, num_chunks) on up to `num_threads` threads (0:
-// all cores). The caller fixes the chunks, so sums kept per chunk and added in chunk
-// order give the same bits whatever the number of threads.
+// Views are shared out among threads in chunks of this many, fixed whatever the
+// number of threads: sums kept per chunk and added in chunk order give the same bits
+// with any number of threads.
+constexpr size_t kViewsPerChunk = 32;
+
+// Runs body(chunk, begin, end) for every chunk [begin, end) of [0, num_views), on up to
+// `num_threads` threads (0: all cores).
 template <typename Body>
-void parallel_chunks(int num_chunks, int num_threads, const Body& body) {
+void parallel_over_views(size_t num_views, int num_threads, const Body& body) {
+  const int num_chunks = static_cast<int>((num_views + kViewsPerChunk - 1) / kViewsPerChunk);
+  const auto run = [&](int c) {
+    const size_t begin = static_cast<size_t>(c) * kViewsPerChunk;
+    body(c, begin, std::min(num_views, begin + kViewsPerChunk));
+  };
   int threads = num_threads > 0 ? num_threads
                                 : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::min(threads, num_chunks);
   if (threads <= 1) {
-    for (int c = 0; c < num_chunks; ++c) body(c);
+    for (int c = 0; c < num_chunks; ++c) run(c);
     return;
   }
   std::atomic<int> next{0};
   const auto worker = [&] {
-    for (int c = next.fetch_add(1); c < num_chunks; c = next.fetch_add(1)) body(c);
+    for (int c = next.fetch_add(1); c < num_chunks; c = next.fetch_add(1)) run(c);
   };
   std::vector<std::thread> pool;
   pool.reserve(static_cast<size_t>(threads - 1));
@@ -332,19 +341,15 @@ ReducedSystem reduced_system(const CameraParams& params, const std::vector<Usabl
     double ssr = 0.0;
     bool ok = true;
   };
-  constexpr int kViewsPerChunk = 32;
-  const int num_views = static_cast<int>(usable.size());
-  const int num_chunks = (num_views + kViewsPerChunk - 1) / kViewsPerChunk;
   ReducedSystem system;
   system.H_pp.resize(usable.size());
   system.H_pc.resize(usable.size());
   system.g_p.resize(usable.size());
-  std::vector<Partial> partials(static_cast<size_t>(num_chunks));
-  parallel_chunks(num_chunks, num_threads, [&](int chunk) {
+  std::vector<Partial> partials((usable.size() + kViewsPerChunk - 1) / kViewsPerChunk);
+  parallel_over_views(usable.size(), num_threads, [&](int chunk, size_t begin, size_t end) {
     Partial& partial = partials[static_cast<size_t>(chunk)];
-    const int end = std::min(num_views, (chunk + 1) * kViewsPerChunk);
-    for (int v = chunk * kViewsPerChunk; v < end; ++v) {
-      const UsableView& u = usable[static_cast<size_t>(v)];
+    for (size_t v = begin; v < end; ++v) {
+      const UsableView& u = usable[v];
       const View& view = views[u.index];
       Eigen::Matrix<double, 6, 6> H_pp = Eigen::Matrix<double, 6, 6>::Zero();
       ReducedSystem::Matrix6x10 H_pc = ReducedSystem::Matrix6x10::Zero();
@@ -372,7 +377,7 @@ ReducedSystem reduced_system(const CameraParams& params, const std::vector<Usabl
         partial.g_c.noalias() += J_c.transpose() * r;
         partial.ssr += r.squaredNorm();
       }
-      auto& ldlt = system.H_pp[static_cast<size_t>(v)];
+      auto& ldlt = system.H_pp[v];
       ldlt.compute(H_pp);
       if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
         partial.ok = false;
@@ -381,8 +386,8 @@ ReducedSystem reduced_system(const CameraParams& params, const std::vector<Usabl
       const ReducedSystem::Matrix6x10 H_pp_inv_H_pc = ldlt.solve(H_pc);
       partial.S.noalias() -= H_pc.transpose() * H_pp_inv_H_pc;
       partial.g_c.noalias() -= H_pp_inv_H_pc.transpose() * g_p;
-      system.H_pc[static_cast<size_t>(v)] = H_pc;
-      system.g_p[static_cast<size_t>(v)] = g_p;
+      system.H_pc[v] = H_pc;
+      system.g_p[v] = g_p;
     }
   });
   Matrix10 S = Matrix10::Zero();
@@ -582,11 +587,8 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
     std::optional<HomographyResult> h;
   };
   std::vector<HomographyEstimate> estimates(views.size());
-  constexpr int kViewsPerChunk = 32;
-  const int num_chunks = static_cast<int>((views.size() + kViewsPerChunk - 1) / kViewsPerChunk);
-  parallel_chunks(num_chunks, options.num_threads, [&](int chunk) {
-    const size_t end = std::min(views.size(), static_cast<size_t>(chunk + 1) * kViewsPerChunk);
-    for (size_t i = static_cast<size_t>(chunk) * kViewsPerChunk; i < end; ++i) {
+  parallel_over_views(views.size(), options.num_threads, [&](int, size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
       const View& view = views[i];
       if (view.board_points.size() != view.image_points.size() || view.board_points.size() < 4) {
         continue;

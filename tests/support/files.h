@@ -78,6 +78,14 @@ struct RunResult {
   std::string err;
 };
 
+/// program, args...: the argument vector of a spawned program.
+inline std::vector<std::string> argv_of(const std::string& program,
+                                        const std::vector<std::string>& args) {
+  std::vector<std::string> argv = {program};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return argv;
+}
+
 /// Runs `program` with `args` (no shell), stdout and stderr captured through files in
 /// `scratch_dir`.
 inline RunResult run_program(const std::string& program, const std::vector<std::string>& args,
@@ -90,9 +98,7 @@ inline RunResult run_program(const std::string& program, const std::vector<std::
                                    0644);
   posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
                                    0644);
-  std::vector<std::string> argv_strings;
-  argv_strings.push_back(program);
-  argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+  std::vector<std::string> argv_strings = argv_of(program, args);
   std::vector<char*> argv;
   for (std::string& s : argv_strings) argv.push_back(s.data());
   argv.push_back(nullptr);
@@ -135,9 +141,7 @@ inline RunResult run_program_on_terminal(const std::string& program,
                                    0644);
   posix_spawn_file_actions_adddup2(&actions, slave, 2);
   posix_spawn_file_actions_addclose(&actions, master);
-  std::vector<std::string> argv_strings;
-  argv_strings.push_back(program);
-  argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+  std::vector<std::string> argv_strings = argv_of(program, args);
   std::vector<char*> argv;
   for (std::string& s : argv_strings) argv.push_back(s.data());
   argv.push_back(nullptr);
