@@ -389,7 +389,41 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   if (!final_system) {
     final_system = detail::reduced_system(camera, usable, views, basis, options.num_threads);
   }
-  const detail::CovarianceResult cov = detail::invert_reduced(*final_system, basis);
+  detail::CovarianceResult cov = detail::invert_reduced(*final_system, basis);
+  Eigen::MatrixXd cov_basis = basis;
+  // A minimum on the model's first-order null value of a coefficient (ds: xi = 0, see
+  // models/model.h): the projection is determined there, that coefficient is not to first
+  // order, so J^T J is singular whatever the views. The covariance of the others is then
+  // the one with the coefficient held, and the coefficient's standard deviation 0, said
+  // in a warning, rather than a refusal that would blame the views.
+  const int null_coefficient = info.first_order_null_coefficient;
+  if (!cov.ok && null_coefficient >= 0 && result.estimated[static_cast<size_t>(null_coefficient)] &&
+      std::abs(camera.params[null_coefficient] - info.first_order_null_value) < 1e-3) {
+    std::vector<int> kept_columns;
+    for (int c = 0; c < k; ++c) {
+      if (basis(null_coefficient, c) == 0.0) kept_columns.push_back(c);
+    }
+    Eigen::MatrixXd held(basis.rows(), static_cast<int>(kept_columns.size()));
+    for (size_t c = 0; c < kept_columns.size(); ++c) {
+      held.col(static_cast<int>(c)) = basis.col(kept_columns[c]);
+    }
+    const detail::ReducedSystem held_system =
+        detail::reduced_system(camera, usable, views, held, options.num_threads);
+    const detail::CovarianceResult held_cov = detail::invert_reduced(held_system, held);
+    if (held_cov.ok) {
+      cov = held_cov;
+      cov_basis = held;
+      const std::string& name = info.param_names[static_cast<size_t>(null_coefficient)];
+      result.warnings.push_back(
+          name + " ended at " + format_px(camera.params[null_coefficient]) + ": " +
+          info.first_order_null_note + ", so these data do not determine " + name +
+          " to first order (the projection is determined: the same minimum). Its standard "
+          "deviation is reported as 0 and the others' are those with " + name +
+          " held, smaller than its freedom allows; hold " + name +
+          " (--distortion without it) or use a model without it for standard deviations "
+          "that mean what they say");
+    }
+  }
   if (!cov.ok) {
     std::string what = "the data do not determine the camera";
     if (cov.weakest_parameter >= 0) {
@@ -404,7 +438,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   const int dof = 2 * result.num_points - result.num_free_parameters;
   if (dof > 0 && k > 0) {
     const double sigma2 = ssr / dof;
-    result.covariance = sigma2 * basis * cov.covariance_tangent * basis.transpose();
+    result.covariance = sigma2 * cov_basis * cov.covariance_tangent * cov_basis.transpose();
     result.std_dev = result.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
   } else if (k > 0) {
     result.warnings.push_back("no redundancy (2 x points <= free parameters): standard "

@@ -1,12 +1,14 @@
 // The wide-angle initialisation's pose of a view (pipeline/initialise.h,
 // pose_from_bearings): exact on noise-free bearings, also when the board's origin is behind
-// the image plane (a view at the edge of a field wider than 180 degrees).
+// the image plane (a view at the edge of a field wider than 180 degrees); and a sample of
+// bench/init_study's random cameras, calibrated from the data alone.
 #include "pipeline/initialise.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
+#include "support/init_sets.h"
 #include "support/synthetic.h"
 
 namespace camcalib {
@@ -45,6 +47,70 @@ TEST(InitialiseTest, PoseFromBearingsIsExactWhereverTheBoardOriginIs) {
   EXPECT_GT(posed, 300);
   EXPECT_GT(behind, 10) << "too few views with the board origin behind the image plane";
   std::printf("%d views posed, %d with the board origin behind the image plane\n", posed, behind);
+}
+
+
+// Every tenth of init_study's 100 random sets per model (fields of view 90-190 degrees for
+// kb4, ds, eucm, 90-120 for pinhole-radtan), plus ds sets whose minimum lies on xi = 0:
+// calibrate() from the data alone reaches the minimum the refinement from the true camera
+// reaches. bench/init_study runs all 100 (bench/README.md quotes its output).
+TEST(InitialiseTest, RandomCamerasReachTheMinimumFromTheTruth) {
+  for (CameraModel id : {CameraModel::kKb4, CameraModel::kDoubleSphere, CameraModel::kEucm,
+                         CameraModel::kPinholeRadtan}) {
+    std::vector<int> seeds = {0, 10, 20, 30, 40, 50, 60, 70, 80, 90, 99};
+    if (id == CameraModel::kDoubleSphere) seeds.insert(seeds.end(), {7, 59, 98});
+    for (int s : seeds) {
+      const testing::InitSet set = testing::make_init_set(id, s, 100);
+      CalibrationOptions options;
+      options.model = id;
+      options.image_width = 1280;
+      options.image_height = 960;
+      const CalibrationResult from_data = calibrate(set.views, options);
+      options.initial_guess = set.truth;
+      const CalibrationResult from_truth = calibrate(set.views, options);
+      EXPECT_EQ(testing::classify_init(id, from_data, from_truth), testing::InitOutcome::kReached)
+          << model_info(id).name << " set " << s << " (" << set.fov_deg << " degrees): "
+          << from_data.message << " rms " << from_data.rms_px << " vs " << from_truth.rms_px;
+      EXPECT_TRUE(from_data.ok()) << model_info(id).name << " set " << s << ": " << from_data.message;
+    }
+  }
+}
+
+// ds set 7: the minimum is at xi = 0, where d pixel / d xi is a combination of the columns
+// of fx, fy and alpha (models/double_sphere.h), so J^T J is singular for any views. Not
+// "degenerate views": the camera is reported, xi's standard deviation 0, with a warning
+// that says why; the truth-started refinement ends at the same camera.
+TEST(InitialiseTest, DoubleSphereMinimumOnXiZeroIsReportedWithAWarning) {
+  const testing::InitSet set = testing::make_init_set(CameraModel::kDoubleSphere, 7, 100);
+  CalibrationOptions options;
+  options.model = CameraModel::kDoubleSphere;
+  options.image_width = 1280;
+  options.image_height = 960;
+  const CalibrationResult r = calibrate(set.views, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const int xi = DoubleSphereModel::kXi;
+  EXPECT_LT(std::abs(r.camera.params()[xi]), 1e-3);
+  EXPECT_EQ(r.std_dev[xi], 0.0);
+  for (int i : {int{kFx}, int{kFy}, int{kCx}, int{kCy}, int{DoubleSphereModel::kAlpha}}) {
+    EXPECT_GT(r.std_dev[i], 0.0) << i;
+  }
+  bool warned = false;
+  for (const std::string& w : r.warnings) {
+    warned = warned || (w.find("xi ended at") != std::string::npos &&
+                        w.find("eucm with beta = 1") != std::string::npos);
+  }
+  EXPECT_TRUE(warned);
+  // Holding xi at 0 gives the same camera, and the same standard deviations for the others.
+  options.coefficients = std::vector<std::string>{"alpha"};
+  CameraParams start = r.camera.params();
+  start[xi] = 0.0;
+  options.initial_guess = Camera(CameraModel::kDoubleSphere, start, 1280, 960);
+  const CalibrationResult held = calibrate(set.views, options);
+  ASSERT_TRUE(held.ok()) << held.message;
+  EXPECT_NEAR(held.rms_px, r.rms_px, 1e-6 * r.rms_px);
+  for (int i : {int{kFx}, int{kFy}, int{kCx}, int{kCy}, int{DoubleSphereModel::kAlpha}}) {
+    EXPECT_NEAR(held.std_dev[i], r.std_dev[i], 0.02 * r.std_dev[i]) << i;
+  }
 }
 
 }  // namespace

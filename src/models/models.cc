@@ -1,8 +1,16 @@
 #include "camcalib/models/models.h"
 
+#include <type_traits>
+
 namespace camcalib {
 
 namespace {
+template <typename Model, typename = void>
+struct HasFirstOrderNull : std::false_type {};
+template <typename Model>
+struct HasFirstOrderNull<Model, std::void_t<decltype(Model::kFirstOrderNullCoefficient)>>
+    : std::true_type {};
+
 template <typename... Models>
 std::vector<ModelInfo> make_infos(ModelList<Models...>) {
   std::vector<ModelInfo> infos;
@@ -24,6 +32,11 @@ std::vector<ModelInfo> make_infos(ModelList<Models...>) {
     info.kalibr_distortion_model = text(Model::kKalibrDistortionModel);
     info.kalibr_intrinsics = strings(Model::kKalibrIntrinsics);
     info.kalibr_distortion = strings(Model::kKalibrDistortion);
+    if constexpr (HasFirstOrderNull<Model>::value) {
+      info.first_order_null_coefficient = Model::kFirstOrderNullCoefficient;
+      info.first_order_null_value = Model::kFirstOrderNullValue;
+      info.first_order_null_note = Model::kFirstOrderNullNote;
+    }
     infos.push_back(std::move(info));
   };
   (add(Models{}), ...);

@@ -111,7 +111,9 @@ bool Opencv8Model::project(const double* params, const Eigen::Vector3d& p_cam,
     Jp.block<1, 8>(1, kK1) = fy * J_dist.row(1);
     if (!Jp.allFinite()) return false;
   }
-  Eigen::Matrix<double, 2, 3> Jq;
+  // Zeroed: GCC 12 cannot see that Jq is read only when J_point != nullptr, where it was
+  // written (-Wmaybe-uninitialized); six stores, not measurable.
+  Eigen::Matrix<double, 2, 3> Jq = Eigen::Matrix<double, 2, 3>::Zero();
   if (J_point != nullptr) {
     Eigen::Matrix<double, 2, 3> J_xy_p;
     J_xy_p << inv_z, 0.0, -xy.x() * inv_z, 0.0, inv_z, -xy.y() * inv_z;

@@ -80,6 +80,17 @@ struct DoubleSphereModel {
   static constexpr std::array<const char*, 6> kKalibrIntrinsics = {"xi", "alpha", "fx",
                                                                    "fy", "cx",    "cy"};
   static constexpr std::array<const char*, 0> kKalibrDistortion = {};
+  /// At xi = 0 (d2 = d1 = d, k = z): m = alpha d + (1 - alpha) z, dm/dalpha = d - z and
+  /// dm/dxi = alpha z + (1 - alpha) d lie in the span of d and z, as do m itself (the
+  /// direction of a change of fx and fy together: d pixel / d f = -(pixel - c) dm / m for
+  /// dm = -m df / f). So d pixel / d xi is a combination of d pixel / d (fx, fy, alpha)
+  /// for every scene; xi = 0 is a stationary point of the cost over xi with the others
+  /// refitted, and a minimum there has a singular J^T J.
+  static constexpr int kFirstOrderNullCoefficient = kXi;
+  static constexpr double kFirstOrderNullValue = 0.0;
+  static constexpr const char* kFirstOrderNullNote =
+      "at xi = 0 the ds model is eucm with beta = 1, and a change of xi is to first order "
+      "a change of alpha and the focal length";
 
   /// w1 of (45): projection is valid for xi d1 + z > -w1 d2 (in [0, 1] for alpha in [0, 1]).
   template <typename T>

@@ -48,6 +48,16 @@
 //   static constexpr std::array<const char*, M> kKalibrIntrinsics;  // Kalibr's intrinsics
 //   static constexpr std::array<const char*, K> kKalibrDistortion;  // distortion_coeffs
 //
+// Optional, for a model with a coefficient value at which the data never determine that
+// coefficient to first order (d pixel / d coefficient is there a combination of the other
+// parameters' columns, for any scene, so that J^T J is singular at a minimum that lies
+// on it):
+//   static constexpr int kFirstOrderNullCoefficient;     // its index
+//   static constexpr double kFirstOrderNullValue;        // the value (ds: xi = 0)
+//   static constexpr const char* kFirstOrderNullNote;    // why, for the warning
+// calibrate() then reports such a minimum with the coefficient's standard deviation 0 and
+// a warning, instead of refusing it as degenerate views.
+//
 // Parameter layout, the same for every model: params[0..4] = fx fy cx cy skew (pixels;
 // u = fx x + skew y + cx, v = fy y + cy applied to the model's image-plane point (x, y)),
 // then the model's own coefficients in kParamNames order.

@@ -75,6 +75,11 @@ struct ModelInfo {
   std::string kalibr_distortion_model;
   std::vector<std::string> kalibr_intrinsics;
   std::vector<std::string> kalibr_distortion;
+  /// The model's first-order null coefficient (models/model.h), -1 if it has none; the
+  /// value at which its column is a combination of the others', and why.
+  int first_order_null_coefficient = -1;
+  double first_order_null_value = 0.0;
+  std::string first_order_null_note;
   /// The model's own coefficients (param_names after skew).
   std::vector<std::string> coefficient_names() const {
     return {param_names.begin() + kNumCommonParams, param_names.end()};
