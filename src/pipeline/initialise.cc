@@ -18,11 +18,14 @@ namespace {
 // their normalised coordinates (tan of the angle) grow without bound.
 constexpr double kMaxInitAngleCos = 0.2588;  // cos 75 degrees
 
-// The focal-length search: candidates from kMinFocal to kMaxFocal times the image radius,
-// geometric steps, scored on at most kScoredViews views.
+// The focal-length search: kCoarseCandidates from kMinFocal to kMaxFocal times the image
+// radius in geometric steps (28% apart), then kFineCandidates between the best one's
+// neighbours (6% apart, finer than the 8% of the single 48-step scan this replaced, at
+// half its cost), each scored on at most kScoredViews views.
 constexpr double kMinFocal = 0.12;
 constexpr double kMaxFocal = 5.0;
-constexpr int kFocalCandidates = 48;
+constexpr int kCoarseCandidates = 16;
+constexpr int kFineCandidates = 7;
 constexpr size_t kScoredViews = 40;
 
 bool has_brown_conrady_layout(const ModelInfo& info) {
@@ -191,15 +194,26 @@ InitialCamera focal_search(const std::vector<View>& views, const CalibrationOpti
     double best_score = std::numeric_limits<double>::infinity();
     double best_focal = 0.0;
     const double ratio = options.fix_aspect_ratio ? options.aspect_ratio : 1.0;
-    for (int j = 0; j < kFocalCandidates; ++j) {
-      const double t = static_cast<double>(j) / (kFocalCandidates - 1);
-      const double f = radius * kMinFocal * std::pow(kMaxFocal / kMinFocal, t);
+    const auto score_focal = [&](double f) {
       camera.params[kFy] = f;
       camera.params[kFx] = ratio * f;
       const double score = focal_score(camera, views, *usable, sample);
       if (score < best_score) {
         best_score = score;
         best_focal = f;
+      }
+    };
+    const double coarse_step = std::pow(kMaxFocal / kMinFocal, 1.0 / (kCoarseCandidates - 1));
+    for (int j = 0; j < kCoarseCandidates; ++j) {
+      score_focal(radius * kMinFocal * std::pow(coarse_step, j));
+    }
+    if (std::isfinite(best_score)) {
+      // Between the coarse neighbours of the best, which are already scored.
+      const double centre = best_focal;
+      for (int j = 1; j <= kFineCandidates; ++j) {
+        const double t = 2.0 * j / (kFineCandidates + 1) - 1.0;  // in (-1, 1), 0 excluded below
+        if (2 * j == kFineCandidates + 1) continue;
+        score_focal(centre * std::pow(coarse_step, t));
       }
     }
     if (!std::isfinite(best_score)) {

@@ -48,8 +48,28 @@ RefinementOutcome refine_with_outliers(const std::vector<View>& views,
   RefinementOutcome outcome;
   auto refinement = std::make_unique<Refinement>(views, basis, options, usable, camera);
   // Least squares first: on data without outliers (the common case) its result is the
-  // answer, and every further solve costs a Ceres preprocessing pass.
-  record(refinement->solve(true), result);
+  // answer, and every further solve costs a Ceres preprocessing pass. Ceres to loose
+  // tolerances (non-monotonic steps, Refinement::solve), then Gauss-Newton to the tight
+  // ones, whose last system is the covariance's; Ceres to the tight ones where that fails
+  // (a step that does not lower the cost, or a singular system).
+  record(refinement->solve(false), result);
+  {
+    const int loose_iterations = result->iterations;
+    int polish_iterations = 0;
+    const bool polished =
+        result->converged &&
+        gauss_newton_polish(views, basis, options.num_threads, options.function_tolerance,
+                            options.parameter_tolerance, options.max_iterations, usable, camera,
+                            &outcome.final_system, &polish_iterations);
+    if (polished) {
+      result->iterations = loose_iterations + polish_iterations;
+    } else {
+      outcome.final_system.reset();
+      refinement->load_poses();
+      record(refinement->solve(true), result);
+      result->iterations += loose_iterations;
+    }
+  }
   result->stages.push_back({"least squares", total_rms(*camera, *usable, views)});
   outcome.ok = true;
   if (!options.reject_outliers) return outcome;

@@ -105,6 +105,13 @@ void Refinement::load_poses() {
 }
 
 ceres::Solver::Summary Refinement::solve(bool tight) {
+  // Loose solves take non-monotonic steps (a step that raises the cost a little is taken,
+  // the best point kept): in the curved valley of ds, where xi, alpha and the focal length
+  // trade off, the monotonic trust region shrinks at every bend and crawls (36 iterations
+  // on calib_bench's 300 views, 11 this way). Tight ones do not: near a minimum with a
+  // singular J^T J (ds on xi = 0) non-monotonic steps wander and never meet tolerances of
+  // 1e-15.
+  solver_options_.use_nonmonotonic_steps = !tight;
   solver_options_.function_tolerance = tight ? tight_[0] : 1e-8;
   solver_options_.gradient_tolerance = tight ? tight_[1] : 1e-10;
   solver_options_.parameter_tolerance = tight ? tight_[2] : 1e-8;
