@@ -25,3 +25,16 @@ if(TARGET calib_app)
     CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
   add_dependencies(input_bench calib_app)
 endif()
+
+# model_bench: one projection with Jacobians per model, one camera and two alternating
+# (bench/README.md). Not a test.
+add_executable(model_bench model_bench.cc)
+target_link_libraries(model_bench PRIVATE camcalib::camcalib)
+target_compile_options(model_bench PRIVATE ${CAMCALIB_WARNINGS})
+
+# mc_study: standard deviations against a Monte Carlo spread, per model (bench/README.md).
+# Not a test.
+add_executable(mc_study mc_study.cc)
+target_link_libraries(mc_study PRIVATE camcalib::camcalib)
+target_include_directories(mc_study PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_options(mc_study PRIVATE ${CAMCALIB_WARNINGS})

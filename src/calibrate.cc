@@ -329,6 +329,19 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   const Eigen::MatrixXd basis = detail::free_parameter_basis(
       options, info.num_params, coefficients, init.aspect_ratio, &result.estimated);
   const int k = static_cast<int>(basis.cols());
+  // Coefficients the model says are redundant together (opencv8's k1..k6), all estimated.
+  std::string redundancy;
+  if (!info.jointly_redundant.empty()) {
+    bool all_free = true;
+    for (const std::string& name : info.jointly_redundant) {
+      const int index = info.index_of(name);
+      all_free = all_free && index >= 0 && result.estimated[static_cast<size_t>(index)];
+    }
+    if (all_free) redundancy = info.jointly_redundant_note;
+  }
+  const auto with_redundancy = [&](std::string message) {
+    return redundancy.empty() ? message : message + " (" + redundancy + ")";
+  };
   detail::RefinementOutcome outcome =
       detail::refine_with_outliers(views, options, basis, needed_views, &usable, &camera, &result);
   if (!outcome.ok) return fail(std::move(result), outcome.status, outcome.problem, start);
@@ -376,10 +389,11 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   }
   if (!result.converged) {
     return fail(std::move(result), Status::kNoConvergence,
-                "the refinement did not converge in " + std::to_string(result.iterations) +
-                    " iterations (" + result.solver_message +
-                    "); allow more iterations, check the corners for gross errors, or try "
-                    "another lens model",
+                with_redundancy("the refinement did not converge in " +
+                                std::to_string(result.iterations) + " iterations (" +
+                                result.solver_message +
+                                "); allow more iterations, check the corners for gross "
+                                "errors, or try another lens model"),
                 start);
   }
 
@@ -431,8 +445,9 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
               " is least determined)";
     }
     return fail(std::move(result), Status::kDegenerateViews,
-                what + ": the views are (nearly) parallel or too few; tilt the board in "
-                       "different directions, or estimate fewer parameters",
+                with_redundancy(what + ": the views are (nearly) parallel or too few; tilt "
+                                       "the board in different directions, or estimate "
+                                       "fewer parameters"),
                 start);
   }
   const int dof = 2 * result.num_points - result.num_free_parameters;
@@ -460,6 +475,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
                            "coefficients are not held there by data")));
   }
 
+  if (!redundancy.empty()) result.warnings.push_back(redundancy);
   result.status = Status::kSuccess;
   result.message = "calibrated from " + std::to_string(result.num_used_views) + " views and " +
                    std::to_string(result.num_points) + " points, RMS " +

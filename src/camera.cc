@@ -43,6 +43,9 @@ Camera::Camera(CameraModel model, const CameraParams& params, int image_width,
 void Camera::set_params(const CameraParams& params) {
   const int n = model_info(model_).num_params;
   params_.setZero(n);
+  // Coefficients not given take the model's initial values (ds's alpha 0.5, eucm's beta 1:
+  // a 0 there is a different camera, or none), the given ones replace them.
+  visit_model(model_, [&](auto model) { decltype(model)::initial_coefficients(params_.data()); });
   const int given = std::min(n, static_cast<int>(params.size()));
   params_.head(given) = params.head(given);
   const double angle =

@@ -696,7 +696,7 @@ TEST(CalibAppFormats, WhatAFormatCannotHoldIsAUsageError) {
                       "640x480", "--output", out});
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.err, HasSubstr("--format kalibr: Kalibr's pinhole + radtan model has no k3: "
-                                 "calibrate without it (coefficients k1,k2,p1,p2, no skew)"));
+                                 "calibrate without it (--distortion k1,k2,p1,p2)"));
   run = run_app(tmp, {"--corners", tmp.file("missing"), "--format", "kalibr", "--model", "ds",
                       "--skew", "--image-size", "640x480", "--output", out});
   EXPECT_EQ(run.exit_code, 2);

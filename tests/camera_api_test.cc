@@ -175,6 +175,27 @@ TEST(CameraApiTest, CopiesAreIndependentAndEqual) {
   EXPECT_EQ(moved.params(), original.params());
 }
 
+// Coefficients not given are the model's initial ones, not 0 (ds with alpha 0 and eucm
+// with beta 0 would be other cameras).
+TEST(CameraApiTest, MissingCoefficientsAreTheModelsInitialOnes) {
+  CameraParams head(5);
+  head << 400.0, 400.0, 320.0, 240.0, 0.0;
+  const Camera ds(CameraModel::kDoubleSphere, head);
+  EXPECT_EQ(ds.params()[DoubleSphereModel::kXi], 0.0);
+  EXPECT_EQ(ds.params()[DoubleSphereModel::kAlpha], 0.5);
+  const Camera eucm(CameraModel::kEucm, head);
+  EXPECT_EQ(eucm.params()[EucmModel::kAlpha], 0.5);
+  EXPECT_EQ(eucm.params()[EucmModel::kBeta], 1.0);
+  CameraParams some(6);
+  some << 400.0, 400.0, 320.0, 240.0, 0.0, 0.2;  // xi given, alpha not
+  const Camera ds2(CameraModel::kDoubleSphere, some);
+  EXPECT_EQ(ds2.params()[DoubleSphereModel::kXi], 0.2);
+  EXPECT_EQ(ds2.params()[DoubleSphereModel::kAlpha], 0.5);
+  const Camera kb4(CameraModel::kKb4, head);
+  EXPECT_EQ(kb4.num_params(), Kb4Model::kNumParams);
+  EXPECT_TRUE((kb4.params().tail<4>().array() == 0.0).all());
+}
+
 TEST(CameraApiTest, FromParametersMatchesFromStructs) {
   const Camera a = test_camera();
   const Camera b(CameraModel::kPinholeRadtan, a.params(), a.image_width(), a.image_height());

@@ -927,9 +927,10 @@ TEST(ResultIoKalibr, WhatKalibrCannotHoldIsAClearError) {
             "(pinhole + equidistant), ds (ds + none), eucm (eucm + none))");
   EXPECT_EQ(error(sample_result_with(sample_camera(CameraModel::kPinholeRadtan))),
             "Kalibr's pinhole + radtan model has no k3, which is 0.25231509578829997 in this "
-            "camera: calibrate without it");
+            "camera: calibrate without it (--distortion k1,k2,p1,p2)");
   EXPECT_EQ(error(sample_result_with(sample_camera(CameraModel::kDoubleSphere, 0.5))),
-            "Kalibr's ds + none model has no skew, which is 0.5 in this camera: calibrate without it");
+            "Kalibr's ds + none model has no skew, which is 0.5 in this camera: calibrate without it "
+            "(without --skew)");
   EXPECT_THAT(error(sample_result_with(sample_camera(CameraModel::kEucm, 0.0, false))),
               HasSubstr("needs the image size"));
 }
@@ -975,8 +976,8 @@ TEST(ResultIoKalibr, CheckResultFormatRefusesWhatTheFormatCannotHold) {
   EXPECT_EQ(check_result_format(ResultFormat::kOpenCv, options), "");
   EXPECT_EQ(check_result_format(ResultFormat::kRos, options), "");
   EXPECT_EQ(check_result_format(ResultFormat::kKalibr, options),
-            "Kalibr's pinhole + radtan model has no k3: calibrate without it (coefficients "
-            "k1,k2,p1,p2, no skew)");
+            "Kalibr's pinhole + radtan model has no k3: calibrate without it (--distortion "
+            "k1,k2,p1,p2)");
   options.coefficients = std::vector<std::string>{"k1", "k2", "p1", "p2"};
   EXPECT_EQ(check_result_format(ResultFormat::kKalibr, options), "");
   options.estimate_skew = true;

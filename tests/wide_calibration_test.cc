@@ -9,6 +9,7 @@
 
 #include "camcalib/calibrate.h"
 #include "camcalib/models/models.h"
+#include "support/monte_carlo.h"
 #include "support/synthetic.h"
 
 namespace camcalib {
@@ -276,6 +277,35 @@ TEST(WideCalibration, PinholeOnAFisheyeDoesNotSucceedSilently) {
     EXPECT_FALSE(result.message.empty());
   }
 }
+
+// Standard deviations against a Monte Carlo spread, per model (tests/support/monte_carlo.h:
+// 12 views, 0.3 px noise, 200 draws each, fixed seeds). The target is 10%;
+// bench/mc_study checks that with 2000 draws (bench/README.md). With 200 draws the
+// sample standard deviation itself scatters by 1 / sqrt(2 * 200) = 5%, so this test's
+// tolerance is 18% (3.5 of those), honest for its size rather than the target.
+class MonteCarloSpread : public ::testing::TestWithParam<CameraModel> {};
+
+TEST_P(MonteCarloSpread, ReportedStandardDeviationsMatchTheSpread) {
+  const testing::SpreadResult r = testing::monte_carlo_spread(GetParam(), 200, 1);
+  EXPECT_EQ(r.failures, 0);
+  ASSERT_FALSE(r.rows.empty());
+  for (const testing::SpreadRow& row : r.rows) {
+    EXPECT_NEAR(row.reported / row.empirical, 1.0, 0.18)
+        << row.name << ": reported " << row.reported << ", Monte Carlo " << row.empirical;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, MonteCarloSpread,
+                         ::testing::Values(CameraModel::kPinholeRadtan, CameraModel::kOpencv8,
+                                           CameraModel::kKb4, CameraModel::kDoubleSphere,
+                                           CameraModel::kEucm),
+                         [](const ::testing::TestParamInfo<CameraModel>& info) {
+                           std::string name = model_info(info.param).name;
+                           for (char& ch : name) {
+                             if (ch == '-') ch = '_';
+                           }
+                           return name;
+                         });
 
 }  // namespace
 }  // namespace camcalib

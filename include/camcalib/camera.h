@@ -53,8 +53,10 @@ class Camera {
   /// pinhole-radtan from named values.
   Camera(const Intrinsics& intrinsics, const Distortion& distortion, int image_width = 0,
          int image_height = 0);
-  /// Any model; `params` has the model's parameter count (entries beyond the given ones
-  /// are 0, extra entries are ignored).
+  /// Any model; `params` has the model's parameter count. Coefficients beyond the given
+  /// entries take the model's initial values (`initial_coefficients`: 0 for the polynomial
+  /// models, ds's xi 0 and alpha 0.5, eucm's alpha 0.5 and beta 1), missing fx fy cx cy
+  /// skew are 0; extra entries are ignored.
   Camera(CameraModel model, const CameraParams& params, int image_width = 0,
          int image_height = 0);
 

@@ -549,6 +549,16 @@ std::vector<double> kalibr_values(const Camera& camera, const std::vector<std::s
   return values;
 }
 
+// How calib_app calibrates without parameter p, which Kalibr's model has no place for.
+std::string kalibr_hint(const ModelInfo& info, int p) {
+  if (p == kSkew) return "without --skew";
+  std::vector<std::string> kept;
+  for (const int q : coefficient_order(info)) {
+    if (kalibr_has(info, q)) kept.push_back(param_name(info, q));
+  }
+  return kept.empty() ? "--distortion none" : "--distortion " + join(kept, ",");
+}
+
 IoStatus kalibr_text(const CalibrationResult& result, const ResultFileOptions& options,
                      std::string* text) {
   const Camera& camera = result.camera;
@@ -561,7 +571,8 @@ IoStatus kalibr_text(const CalibrationResult& result, const ResultFileOptions& o
       return IoStatus::failure("", 0, "Kalibr's " + kalibr_name(info) + " model has no " +
                                           param_name(info, p) + ", which is " +
                                           detail::format_double(camera.params()[p]) +
-                                          " in this camera: calibrate without it");
+                                          " in this camera: calibrate without it (" +
+                                          kalibr_hint(info, p) + ")");
     }
   }
   if (!has_image_size(camera)) {
@@ -1134,9 +1145,15 @@ std::string check_result_format(ResultFormat format, const CalibrationOptions& o
     if (kalibr_has(info, p) && estimated) holdable.push_back(name);
   }
   if (missing.empty()) return "";
+  const bool skew_missing = options.estimate_skew && !kalibr_has(info, kSkew);
+  const bool coefficients_missing = missing.size() > (skew_missing ? 1u : 0u);
+  std::string how;
+  if (coefficients_missing) {
+    how = holdable.empty() ? "--distortion none" : "--distortion " + join(holdable, ",");
+  }
+  if (skew_missing) how += std::string(how.empty() ? "" : ", ") + "without --skew";
   return "Kalibr's " + kalibr_name(info) + " model has no " + join(missing, ", ") +
-         ": calibrate without " + (missing.size() > 1 ? "them" : "it") + " (coefficients " +
-         (holdable.empty() ? "none" : join(holdable, ",")) + ", no skew)";
+         ": calibrate without " + (missing.size() > 1 ? "them" : "it") + " (" + how + ")";
 }
 
 IoStatus format_result(ResultFormat format, const CalibrationResult& result,

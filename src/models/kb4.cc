@@ -4,7 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "camcalib/models/pinhole_radtan.h"  // detail::first_fold_radius
+#include "models/coefficient_cache.h"
+#include "models/first_fold.h"
 
 namespace camcalib {
 
@@ -55,7 +56,7 @@ bool Kb4Model::project(const double* params, const Eigen::Vector3d& p_cam,
     theta2 = theta * theta;
     theta_over_r = theta / r;
   }
-  if (!(theta <= cached_max_angle(params))) return false;
+  if (!detail::kb4_within_valid_angle(params, theta)) return false;
   const double P = radial(params, theta2);
   const double f = theta_over_r * P;  // theta_d / r
   const double x = f * X, y = f * Y;
@@ -134,7 +135,7 @@ bool Kb4Model::unproject(const double* params, const Eigen::Vector2d& pixel,
     *bearing = Eigen::Vector3d::UnitZ();
     return true;
   }
-  const double a = cached_max_angle(params);
+  const double a = detail::kb4_valid_angle(params);
   // theta_d increases on [0, a]: beyond its value at a there is no valid preimage.
   if (!(a > 0.0) || !(theta_d <= distort_angle(params, a, nullptr))) return false;
   // Newton on theta_d(theta) = theta_d, kept inside the bracket [lo, hi] that holds the
@@ -169,22 +170,24 @@ double Kb4Model::max_angle(const double* params) {
   return std::min(theta, kPi);
 }
 
-double Kb4Model::cached_max_angle(const double* params) {
-  struct Cache {
-    bool valid = false;
-    double k[4] = {0.0, 0.0, 0.0, 0.0};
-    double angle = 0.0;
-  };
-  thread_local Cache cache;
-  const double* k = params + kK1;
-  if (!(cache.valid && cache.k[0] == k[0] && cache.k[1] == k[1] && cache.k[2] == k[2] &&
-        cache.k[3] == k[3])) {
-    cache.angle = max_angle(params);
-    std::copy(k, k + 4, cache.k);
-    cache.valid = true;
-  }
-  return cache.angle;
+namespace detail {
+
+double kb4_valid_angle(const double* params) {
+  thread_local CoefficientCache<4> cache;
+  return cache.get(params + Kb4Model::kK1, [&] { return Kb4Model::max_angle(params); });
 }
+
+bool kb4_within_valid_angle(const double* params, double theta) {
+  if (!(theta <= kPi)) return false;
+  const double t = theta * theta;
+  const double k1 = std::min(0.0, params[Kb4Model::kK1]), k2 = std::min(0.0, params[Kb4Model::kK2]),
+               k3 = std::min(0.0, params[Kb4Model::kK3]), k4 = std::min(0.0, params[Kb4Model::kK4]);
+  const double lower_bound = 1.0 + t * (3.0 * k1 + t * (5.0 * k2 + t * (7.0 * k3 + t * 9.0 * k4)));
+  if (lower_bound > 0.0) return true;
+  return theta <= kb4_valid_angle(params);
+}
+
+}  // namespace detail
 
 bool Kb4Model::params_valid(const double* params) {
   for (int i = 0; i < kNumParams; ++i) {

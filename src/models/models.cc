@@ -11,6 +11,12 @@ template <typename Model>
 struct HasFirstOrderNull<Model, std::void_t<decltype(Model::kFirstOrderNullCoefficient)>>
     : std::true_type {};
 
+template <typename Model, typename = void>
+struct HasJointlyRedundant : std::false_type {};
+template <typename Model>
+struct HasJointlyRedundant<Model, std::void_t<decltype(Model::kJointlyRedundant)>>
+    : std::true_type {};
+
 template <typename... Models>
 std::vector<ModelInfo> make_infos(ModelList<Models...>) {
   std::vector<ModelInfo> infos;
@@ -36,6 +42,10 @@ std::vector<ModelInfo> make_infos(ModelList<Models...>) {
       info.first_order_null_coefficient = Model::kFirstOrderNullCoefficient;
       info.first_order_null_value = Model::kFirstOrderNullValue;
       info.first_order_null_note = Model::kFirstOrderNullNote;
+    }
+    if constexpr (HasJointlyRedundant<Model>::value) {
+      info.jointly_redundant = strings(Model::kJointlyRedundant);
+      info.jointly_redundant_note = Model::kJointlyRedundantNote;
     }
     infos.push_back(std::move(info));
   };

@@ -5,6 +5,8 @@
 #include <limits>
 
 #include <Eigen/LU>
+#include "models/first_fold.h"
+#include "models/coefficient_cache.h"
 
 namespace camcalib {
 
@@ -206,7 +208,7 @@ bool Opencv8Model::unproject(const double* params, const Eigen::Vector2d& pixel,
                              Eigen::Vector3d* bearing) {
   Eigen::Vector2d xy_d, xy;
   if (!detail::pixel_to_plane(params, pixel, &xy_d)) return false;
-  if (!undistort_opencv8(params, xy_d, cached_max_radius(params), &xy).converged) return false;
+  if (!undistort_opencv8(params, xy_d, detail::opencv8_valid_radius(params), &xy).converged) return false;
   if (!inside(params, xy.x(), xy.y())) return false;
   const Eigen::Vector3d b = Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
   if (!b.allFinite()) return false;
@@ -222,26 +224,19 @@ double Opencv8Model::max_radius(const double* params) {
 
 double Opencv8Model::max_angle(const double* params) { return std::atan(max_radius(params)); }
 
-double Opencv8Model::cached_max_radius(const double* params) {
-  struct Cache {
-    bool valid = false;
-    double k[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    double radius = 0.0;
-  };
-  thread_local Cache cache;
-  const double k[6] = {params[kK1], params[kK2], params[kK3],
-                       params[kK4], params[kK5], params[kK6]};
-  if (!(cache.valid && std::equal(k, k + 6, cache.k))) {
-    cache.radius = max_radius(params);
-    std::copy(k, k + 6, cache.k);
-    cache.valid = true;
-  }
-  return cache.radius;
+namespace detail {
+
+double opencv8_valid_radius(const double* params) {
+  // k1 k2 k3 p1 p2 k4 k5 k6: the tangential ones in the key too (contiguous; harmless).
+  thread_local CoefficientCache<8> cache;
+  return cache.get(params + Opencv8Model::kK1, [&] { return Opencv8Model::max_radius(params); });
 }
+
+}  // namespace detail
 
 bool Opencv8Model::inside(const double* params, double x, double y) {
   const double r2 = x * x + y * y;
-  const double r_max = cached_max_radius(params);
+  const double r_max = detail::opencv8_valid_radius(params);
   return r2 <= r_max * r_max && denominator_of(params, r2) > 0.0;
 }
 

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include <Eigen/LU>
+#include "models/first_fold.h"
 
 namespace camcalib {
 

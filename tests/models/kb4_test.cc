@@ -253,7 +253,7 @@ TEST(Kb4Test, MaxAngle) {
               1e-12);
   for (const Coefficients& c : kSets) {
     const Params p = make_params(c);
-    EXPECT_EQ(M::cached_max_angle(p.data()), M::max_angle(p.data()));
+    EXPECT_EQ(detail::kb4_valid_angle(p.data()), M::max_angle(p.data()));
     double slope;
     const double a = M::max_angle(p.data());
     M::distort_angle(p.data(), a * (1.0 - 1e-9), &slope);
@@ -261,11 +261,38 @@ TEST(Kb4Test, MaxAngle) {
   }
   // The cache follows the coefficients.
   Params p = make_params(kSets[3]);
-  const double a1 = M::cached_max_angle(p.data());
+  const double a1 = detail::kb4_valid_angle(p.data());
   p[M::kK1] = -0.2;
-  EXPECT_NEAR(M::cached_max_angle(p.data()), std::sqrt(1.0 / 0.6), 1e-12);
+  EXPECT_NEAR(detail::kb4_valid_angle(p.data()), std::sqrt(1.0 / 0.6), 1e-12);
   p[M::kK1] = -0.1;
-  EXPECT_EQ(M::cached_max_angle(p.data()), a1);
+  EXPECT_EQ(detail::kb4_valid_angle(p.data()), a1);
+}
+
+// The cheap bound in front of the memo decides as max_angle() does, and the memo answers
+// right for cameras that alternate (a rig's: issue 11), more of them than it holds too.
+TEST(Kb4Test, ValidAngleTestAgreesWithMaxAngleForAlternatingCameras) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Params> cameras;
+  for (int c = 0; c < 12; ++c) {
+    Params p = make_params(kSets[0]);
+    p[M::kK1] = 0.3 * u(rng);
+    p[M::kK2] = 0.1 * u(rng);
+    p[M::kK3] = 0.03 * u(rng);
+    p[M::kK4] = 0.01 * u(rng);
+    cameras.push_back(p);
+  }
+  int folded = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Params& p = cameras[static_cast<size_t>(i) % (i < 10000 ? 2 : cameras.size())];
+    const double theta = M_PI * 0.5 * (u(rng) + 1.0);
+    const double max_angle = M::max_angle(p.data());
+    ASSERT_EQ(detail::kb4_within_valid_angle(p.data(), theta), theta <= max_angle)
+        << "theta " << theta << " max_angle " << max_angle;
+    ASSERT_EQ(detail::kb4_valid_angle(p.data()), max_angle);
+    if (max_angle < M_PI) ++folded;
+  }
+  EXPECT_GT(folded, 1000);  // the fallback path is exercised, not only the bound
 }
 
 TEST(Kb4Test, ValidityEdge) {

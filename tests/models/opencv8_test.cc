@@ -229,13 +229,21 @@ TEST(Opencv8Test, MaxAngle) {
   EXPECT_NEAR(N * D + 2 * r2 * (-0.3 * D + 0.25 * N), 0.0, 1e-12);
   for (const Coefficients& c : kSets) {
     const Params q = make_params(c);
-    EXPECT_EQ(M::cached_max_radius(q.data()), M::max_radius(q.data())) << c.name;
+    EXPECT_EQ(detail::opencv8_valid_radius(q.data()), M::max_radius(q.data())) << c.name;
     EXPECT_DOUBLE_EQ(M::max_angle(q.data()), std::atan(M::max_radius(q.data())));
   }
   // The cache follows the coefficients.
-  EXPECT_NEAR(M::cached_max_radius(p.data()), r, 0.0);
+  EXPECT_NEAR(detail::opencv8_valid_radius(p.data()), r, 0.0);
   p[M::kK4] = -1.0;
-  EXPECT_NEAR(M::cached_max_radius(p.data()), 1.0, 1e-12);
+  EXPECT_NEAR(detail::opencv8_valid_radius(p.data()), 1.0, 1e-12);
+  // Alternating between the sets (a rig's cameras: issue 11), more than the memo holds.
+  for (int round = 0; round < 3; ++round) {
+    for (const Coefficients& c : kSets) {
+      const Params q = make_params(c);
+      EXPECT_EQ(detail::opencv8_valid_radius(q.data()), M::max_radius(q.data())) << c.name;
+      EXPECT_NEAR(detail::opencv8_valid_radius(p.data()), 1.0, 1e-12);
+    }
+  }
 }
 
 TEST(Opencv8Test, ValidityEdge) {

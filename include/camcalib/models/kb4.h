@@ -37,6 +37,18 @@
 
 namespace camcalib {
 
+namespace detail {
+/// theta <= Kb4Model::max_angle(params), the test project() makes for every point. Cheap
+/// where a bound proves it: d theta_d / d theta = 1 + 3 k1 t + 5 k2 t^2 + 7 k3 t^3 +
+/// 9 k4 t^4 (t = theta^2) is at least 1 + sum (2i + 1) min(0, k_i) T^i for t in [0, T],
+/// so where that is positive at T = theta^2 the mapping has not folded before theta.
+/// Elsewhere max_angle() (a scan of the derivative), memoised per thread on the
+/// coefficients' values (kb4.cc).
+bool kb4_within_valid_angle(const double* params, double theta);
+/// max_angle(params) through that memo.
+double kb4_valid_angle(const double* params);
+}  // namespace detail
+
 struct Kb4Model {
   static constexpr CameraModel kId = CameraModel::kKb4;
   static constexpr const char* kName = "kb4";
@@ -105,7 +117,7 @@ struct Kb4Model {
     }
     double coefficients[kNumParams];
     for (int i = 0; i < kNumParams; ++i) coefficients[i] = value(params[i]);
-    if (!(theta <= cached_max_angle(coefficients))) return false;
+    if (!detail::kb4_within_valid_angle(coefficients, theta)) return false;
     const T f = theta_over_r * radial(params, theta2);  // theta_d / r
     T out[2];
     detail::affine_to_pixel(params, f * X, f * Y, out);
@@ -123,10 +135,6 @@ struct Kb4Model {
                         Eigen::Vector3d* bearing);
 
   static double max_angle(const double* params);
-
-  /// max_angle(params), remembered per thread for the last coefficients seen: project()
-  /// tests every point against it, and max_angle() scans the derivative (4000 evaluations).
-  static double cached_max_angle(const double* params);
 
   /// theta_d(theta) and, when not null, d theta_d / d theta.
   static double distort_angle(const double* params, double theta, double* derivative);

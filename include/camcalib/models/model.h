@@ -58,6 +58,11 @@
 // calibrate() then reports such a minimum with the coefficient's standard deviation 0 and
 // a warning, instead of refusing it as degenerate views.
 //
+// Optional, for coefficients that are redundant together (opencv8's k1..k6):
+//   static constexpr std::array<const char*, N> kJointlyRedundant;
+//   static constexpr const char* kJointlyRedundantNote;
+// calibrate() warns when all of them are estimated, and adds the note to a failure.
+//
 // Parameter layout, the same for every model: params[0..4] = fx fy cx cy skew (pixels;
 // u = fx x + skew y + cx, v = fy y + cy applied to the model's image-plane point (x, y)),
 // then the model's own coefficients in kParamNames order.

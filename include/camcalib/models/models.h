@@ -80,6 +80,9 @@ struct ModelInfo {
   int first_order_null_coefficient = -1;
   double first_order_null_value = 0.0;
   std::string first_order_null_note;
+  /// Coefficients redundant when all are estimated (models/model.h), and why; empty if none.
+  std::vector<std::string> jointly_redundant;
+  std::string jointly_redundant_note;
   /// The model's own coefficients (param_names after skew).
   std::vector<std::string> coefficient_names() const {
     return {param_names.begin() + kNumCommonParams, param_names.end()};

@@ -36,6 +36,13 @@
 
 namespace camcalib {
 
+namespace detail {
+/// Opencv8Model::max_radius(params), memoised per thread on the coefficients' values
+/// (several entries: a rig's cameras alternate): project() tests every point against it,
+/// and max_radius() scans the derivative.
+double opencv8_valid_radius(const double* params);
+}  // namespace detail
+
 struct Opencv8Model {
   static constexpr CameraModel kId = CameraModel::kOpencv8;
   static constexpr const char* kName = "opencv8";
@@ -47,6 +54,16 @@ struct Opencv8Model {
   static constexpr std::array<const char*, 8> kOpencvOrder = {"k1", "k2", "p1", "p2",
                                                               "k3", "k4", "k5", "k6"};
   /// ROS's rational_polynomial: D = (k1, k2, p1, p2, k3, k4, k5, k6), OpenCV's order.
+  /// With all of these free, numerator and denominator trade off (a common factor
+  /// 1 + c r2 changes nothing) and the fit is (nearly) singular on ordinary data
+  /// (docs/method.md): calibrate() warns, and says so when it fails.
+  static constexpr std::array<const char*, 6> kJointlyRedundant = {"k1", "k2", "k3",
+                                                                   "k4", "k5", "k6"};
+  static constexpr const char* kJointlyRedundantNote =
+      "with k1..k6 all free, opencv8's numerator and denominator trade off (a common factor "
+      "1 + c r^2 changes nothing), so its coefficients are not determined and the fit may "
+      "stop anywhere along that valley; hold k3 and k6 (--distortion k1,k2,p1,p2,k4,k5) or "
+      "more unless the lens needs them";
   static constexpr const char* kRosDistortionModel = "rational_polynomial";
   /// Kalibr has no rational model.
   static constexpr const char* kKalibrCameraModel = nullptr;
@@ -108,9 +125,6 @@ struct Opencv8Model {
   /// The normalised radius where the valid region ends: tan(max_angle(params)).
   static double max_radius(const double* params);
 
-  /// max_radius(params), remembered per thread for the last coefficients seen: project()
-  /// tests every point against it, and max_radius() scans the derivative.
-  static double cached_max_radius(const double* params);
 
   /// Whether the normalised point (x, y) is in the valid region: r2 <= max_radius^2 and
   /// the denominator positive.
