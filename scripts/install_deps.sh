@@ -9,6 +9,7 @@ PACKAGES=(
   libeigen3-dev libceres-dev libopencv-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
+  python3-mrcal python3-numpy
 )
 
 missing=()

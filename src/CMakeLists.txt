@@ -11,6 +11,7 @@ add_library(camcalib
   extrinsics.cc
   distortion_init.cc
   calibrate.cc
+  uncertainty.cc
   models/double_sphere.cc
   models/eucm.cc
   models/kb4.cc

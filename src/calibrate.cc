@@ -80,6 +80,8 @@ CalibrationResult fail(CalibrationResult result, Status status, std::string mess
     result.std_dev.setZero(result.camera.num_params());
     result.covariance.setZero(result.camera.num_params(), result.camera.num_params());
   }
+  result.camera_frame_covariance.resize(0, 0);
+  result.pixel_noise_px = 0.0;
   for (auto& view : result.views) {
     finite(view.rms_px);
     finite(view.rms_all_px);
@@ -401,11 +403,13 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
                        "different directions, or estimate fewer parameters",
                 start);
   }
+  result.camera_frame_covariance = detail::camera_frame_covariance(*final_system, cov, basis);
   const int dof = 2 * result.num_points - result.num_free_parameters;
   if (dof > 0 && k > 0) {
     const double sigma2 = ssr / dof;
     result.covariance = sigma2 * basis * cov.covariance_tangent * basis.transpose();
     result.std_dev = result.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+    result.pixel_noise_px = std::sqrt(sigma2);
   } else if (k > 0) {
     result.warnings.push_back("no redundancy (2 x points <= free parameters): standard "
                               "deviations cannot be estimated and are reported as 0");
@@ -468,6 +472,12 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
   CalibrationResult result = calibrate_in_board_units(scaled, options);
   for (ViewResult& view : result.views) {
     view.T_cam_board = SE3(view.T_cam_board.quaternion(), unit * view.T_cam_board.translation());
+  }
+  // The mean twist's translation rho scales with the unit too.
+  if (result.camera_frame_covariance.rows() > 6) {
+    const Eigen::Index n = result.camera_frame_covariance.rows() - 6;
+    result.camera_frame_covariance.middleRows(n, 3) *= unit;
+    result.camera_frame_covariance.middleCols(n, 3) *= unit;
   }
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;

@@ -48,6 +48,9 @@ if(CAMCALIB_BUILD_IO)
   camcalib_add_test(corner_io_test SOURCES corner_io_test.cc LIBS camcalib::io)
   camcalib_add_test(result_io_test SOURCES result_io_test.cc
                     LIBS camcalib::io nlohmann_json::nlohmann_json)
+  # Projection uncertainty against mrcal 2.2 (python3-mrcal) and a Monte Carlo.
+  camcalib_add_test(uncertainty_test SOURCES uncertainty_test.cc
+                    LIBS nlohmann_json::nlohmann_json)
   if(TARGET calib_app)
     camcalib_add_test(calib_app_test SOURCES calib_app_test.cc
                       LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})

@@ -159,6 +159,14 @@ struct CalibrationResult {
                 kMaxCameraParams>
       covariance;
   int num_free_parameters = 0;  ///< p: estimated camera parameters + 6 per used view.
+  /// The per-axis pixel noise sigma = sqrt(SSR / (2 N - p)) (px) that scales `covariance`
+  /// and projection_uncertainty() (camcalib/uncertainty.h); 0 without redundancy.
+  double pixel_noise_px = 0.0;
+  /// Covariance per unit pixel variance of the camera parameters (first num_params()
+  /// rows, zero for held ones) jointly with the mean twist [rho; phi] of the board poses
+  /// (left perturbation of T_cam_board, rho in board units): (n + 6) x (n + 6), the input
+  /// of projection_uncertainty() ("mean-pcam", docs/method.md). Empty on failure.
+  Eigen::MatrixXd camera_frame_covariance;
 
   std::vector<StageReport> stages;
   int iterations = 0;        ///< Of the final least-squares solve.

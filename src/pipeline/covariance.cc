@@ -119,6 +119,40 @@ CovarianceResult invert_reduced(const ReducedSystem& system, const Eigen::Matrix
   return result;
 }
 
+Eigen::MatrixXd camera_frame_covariance(const ReducedSystem& system,
+                                        const CovarianceResult& inverse,
+                                        const Eigen::MatrixXd& basis) {
+  const size_t num_views = system.H_pp.size();
+  if (!system.ok || !inverse.ok || num_views == 0) return {};
+  const int n = static_cast<int>(basis.rows());
+  const int k = static_cast<int>(basis.cols());
+  const double per_view = 1.0 / static_cast<double>(num_views);  // L_i = I / N
+  // sum_i D_i^-1 (6 x 6) and sum_i B_i D_i^-1 (n x 6); the sums go in view order, so the
+  // bits do not depend on threads.
+  Eigen::Matrix<double, 6, 6> sum_D_inv = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::MatrixXd sum_B_D_inv = Eigen::MatrixXd::Zero(n, 6);
+  const Eigen::Matrix<double, 6, 6> identity = Eigen::Matrix<double, 6, 6>::Identity();
+  for (size_t v = 0; v < num_views; ++v) {
+    const Eigen::Matrix<double, 6, 6> D_inv = system.H_pp[v].solve(identity);
+    sum_D_inv += D_inv;
+    sum_B_D_inv.noalias() += system.H_pc[v].transpose() * D_inv;
+  }
+  Eigen::MatrixXd result = Eigen::MatrixXd::Zero(n + 6, n + 6);
+  Eigen::Matrix<double, 6, 6> cov_t = per_view * per_view * sum_D_inv;
+  if (k > 0) {
+    const Eigen::MatrixXd& S_inv = inverse.covariance_tangent;       // k x k
+    const Eigen::MatrixXd M = per_view * basis.transpose() * sum_B_D_inv;  // k x 6
+    const Eigen::MatrixXd S_inv_M = S_inv * M;
+    result.topLeftCorner(n, n) = basis * S_inv * basis.transpose();
+    result.topRightCorner(n, 6) = -basis * S_inv_M;
+    result.bottomLeftCorner(6, n) = result.topRightCorner(n, 6).transpose();
+    cov_t += M.transpose() * S_inv_M;
+  }
+  result.bottomRightCorner<6, 6>() = 0.5 * (cov_t + cov_t.transpose());
+  if (!result.allFinite()) return {};
+  return result;
+}
+
 bool gauss_newton_polish(const std::vector<View>& views, const Eigen::MatrixXd& basis,
                          int num_threads, double function_tolerance,
                          double parameter_tolerance, int max_iterations,

@@ -49,6 +49,20 @@ struct CovarianceResult {
 };
 CovarianceResult invert_reduced(const ReducedSystem& system, const Eigen::MatrixXd& basis);
 
+/// The covariance, per unit pixel variance, of the camera parameters jointly with the mean
+/// twist of the board poses (mrcal 2.2's "mean-pcam", docs/method.md, "Projection
+/// uncertainty"): (n + 6) x (n + 6), camera parameters first (zero rows for held ones),
+/// then the mean of the views' pose perturbations [rho; phi] (left perturbation of
+/// T_cam_board, translation in the board units of `system`). With S^-1 the reduced
+/// covariance (`inverse`), D_i the pose blocks, B_i = H_cp,i and L_i = I / N:
+///   Cov(c) = S^-1,  Cov(c, t) = -S^-1 M,  Cov(t) = sum L_i D_i^-1 L_i^T + M^T S^-1 M,
+///   M = sum B_i D_i^-1 L_i^T
+/// (the blocks of (J^T J)^-1 with the poses eliminated; linear in the views). Empty when
+/// the system or its inverse failed.
+Eigen::MatrixXd camera_frame_covariance(const ReducedSystem& system,
+                                        const CovarianceResult& inverse,
+                                        const Eigen::MatrixXd& basis);
+
 /// Gauss-Newton from a point next to the least-squares minimum, without Ceres. Stops at
 /// the minimum as the tolerances define it (a relative step below `parameter_tolerance`,
 /// or a predicted decrease of the sum of squares below `function_tolerance` of it) and
