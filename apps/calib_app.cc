@@ -42,6 +42,7 @@
 #include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
 #include "camcalib/io/undistort_dir.h"
+#include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
 
 namespace {
@@ -1056,6 +1057,14 @@ void print_summary(const AppOptions& options, const InputViews& input,
   if (result.num_outliers > 0) {
     out << "RMS over all points, outliers included: " << format("%.6g", result.rms_all_px)
         << " px per point\n";
+  }
+  // How far off a projected pixel may be (docs/method.md, "Projection uncertainty").
+  const UncertaintyGrid uncertainty = projection_uncertainty_grid(result);
+  if (uncertainty.centre_px >= 0.0) {
+    out << "Projection uncertainty at infinity (worst-direction 1-sigma, pixel noise "
+        << format("%.3g", result.pixel_noise_px) << " px): " << format("%.3g", uncertainty.centre_px)
+        << " px at the image centre, median " << format("%.3g", uncertainty.median_px)
+        << " px, max " << format("%.3g", uncertainty.max_px) << " px over the image\n";
   }
 
   // Views whose RMS stands out from the median are worth a look (a bad detection, a

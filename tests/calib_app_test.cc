@@ -21,6 +21,7 @@
 #include "camcalib/io/result_io.h"
 #include "camcalib/io/undistort.h"
 #include "camcalib/models/models.h"
+#include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
 #include "support/bad_corner_files.h"
 #include "support/io_test_util.h"
@@ -122,6 +123,12 @@ void expect_json_equals_result(const Json& j, const CalibrationResult& r) {
   EXPECT_EQ(number(j["solver"]["initial_rms_px"]), r.initial_rms_px);
 }
 
+std::string format_g3(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.3g", value);
+  return buffer;
+}
+
 TEST(CalibApp, JsonOnTheDataSetHasTheLibrarysNumbers) {
   TempDir tmp;
   const std::string out = tmp.file("camera.json");
@@ -145,6 +152,27 @@ TEST(CalibApp, JsonOnTheDataSetHasTheLibrarysNumbers) {
     EXPECT_THAT(run.out, HasSubstr(text));
   }
   EXPECT_THAT(run.out, Not(HasSubstr("Stages")));
+
+  // The projection uncertainty: the sigma used and the grid at infinity, as the library's.
+  EXPECT_EQ(number(j["pixel_noise_px"]), r.pixel_noise_px);
+  CalibrationResult sized = r;
+  sized.camera.set_image_size(640, 480);
+  const UncertaintyGrid grid = projection_uncertainty_grid(sized);
+  const Json& u = j["projection_uncertainty"];
+  EXPECT_TRUE(u["distance"].is_null());
+  EXPECT_EQ(u["step_px"].get<int>(), grid.step_px);
+  EXPECT_EQ(u["columns"].get<int>(), grid.columns);
+  EXPECT_EQ(u["rows"].get<int>(), grid.rows);
+  ASSERT_EQ(u["values_px"].size(), grid.values_px.size());
+  for (std::size_t i = 0; i < grid.values_px.size(); ++i) {
+    EXPECT_EQ(number(u["values_px"][i]), grid.values_px[i]) << i;
+  }
+  EXPECT_THAT(run.out, HasSubstr("Projection uncertainty at infinity (worst-direction 1-sigma, "
+                                 "pixel noise " + format_g3(r.pixel_noise_px) + " px): " +
+                                 format_g3(grid.centre_px) + " px at the image centre, median " +
+                                 format_g3(grid.median_px) + " px, max " +
+                                 format_g3(grid.max_px) + " px over the image"));
+  EXPECT_TRUE(j["warnings"].is_array());
 }
 
 // Without outlier rejection the fit is cv::calibrateCamera's (data/README.md's reference
@@ -1119,7 +1147,7 @@ TEST(CalibAppReport, FilesArePngsNotBlankAndIndexRefersToEach) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_THAT(run.out, HasSubstr("Wrote the report " + report + "/index.html"));
   const std::string html = read_text(report + "/index.html");
-  ASSERT_EQ(report_picture_names().size(), 6u);
+  ASSERT_EQ(report_picture_names().size(), 8u);
   for (const std::string& name : report_picture_names()) {
     const std::string path = report + "/" + name;
     ASSERT_TRUE(fs::exists(path)) << name;

@@ -8,6 +8,7 @@ add_library(camcalib_io
   undistort.cc
   image_codecs.cc
   report.cc
+  report_uncertainty.cc
   undistort_dir.cc
 )
 add_library(camcalib::io ALIAS camcalib_io)

@@ -20,6 +20,7 @@
 
 #include "camcalib/version.h"
 #include "file_util.h"
+#include "report_uncertainty.h"
 
 namespace camcalib {
 namespace {
@@ -163,7 +164,8 @@ int worst_view(const CalibrationResult& result) {
 
 const std::vector<std::string>& report_picture_names() {
   static const std::vector<std::string> names = {"residuals.png", "view_rms.png", "coverage.png",
-                                                 "distortion.png", "poses.png", "worst_view.png"};
+                                                 "distortion.png", "poses.png", "uncertainty.png",
+                                                 "uncertainty_distance.png", "worst_view.png"};
   return names;
 }
 
@@ -674,6 +676,11 @@ std::string report_html(const std::vector<View>& views, const CalibrationResult&
                        "the board near those parts of the image."},
       {"distortion.png", "How far the model moves each pixel (colour, with contours in pixels)."},
       {"poses.png", "The boards in the camera frame seen from above, numbered as in the table."},
+      {"uncertainty.png", "How far off the projection of a point at infinity may be: the "
+                          "worst-direction standard deviation of where the ray seen at each pixel "
+                          "projects, propagated from the corner noise through the solution "
+                          "(mrcal's mean-pcam; docs/method.md). Grey: outside the valid region."},
+      {"uncertainty_distance.png", "The same at the image centre against the distance of the point."},
       {"worst_view.png", "The view with the largest RMS: detected and reprojected corners, "
                          "residuals magnified ten times, outliers ringed."},
   };
@@ -746,6 +753,12 @@ IoStatus write_report(const std::string& dir, const std::vector<View>& views,
         {"distortion.png", draw_distortion(result.camera, size)},
         {"poses.png", draw_board_poses(views, result)},
     };
+    // The projection uncertainty, when the result has one (report_uncertainty.h).
+    if (cv::Mat map = detail::draw_uncertainty_map(result, size); !map.empty()) {
+      pictures.emplace_back("uncertainty.png", std::move(map));
+      cv::Mat curve = detail::draw_uncertainty_vs_distance(result, size);
+      if (!curve.empty()) pictures.emplace_back("uncertainty_distance.png", std::move(curve));
+    }
     const int worst = worst_view(result);
     if (worst >= 0 && std::size_t(worst) < options.image_files.size()) {
       const cv::Mat image = detail::imread(options.image_files[worst], cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);

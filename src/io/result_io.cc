@@ -19,6 +19,7 @@
 #include <opencv2/core.hpp>
 
 #include "camcalib/models/models.h"
+#include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
 #include "file_util.h"
 
@@ -251,6 +252,7 @@ std::string json_text(const CalibrationResult& result, const ResultFileOptions& 
   }
   j["rms_px"] = json_number_or_null(result.rms_px);
   j["rms_all_px"] = json_number_or_null(result.rms_all_px);
+  j["pixel_noise_px"] = json_number_or_null(result.pixel_noise_px);
   j["points"] = points;
   j["outliers"] = outliers;
   j["board"] = board_json(options.board);
@@ -282,6 +284,20 @@ std::string json_text(const CalibrationResult& result, const ResultFileOptions& 
                  {"converged", result.converged},
                  {"initial_rms_px", json_number_or_null(result.initial_rms_px)},
                  {"seconds", json_number_or_null(result.seconds)}};
+  // The worst-direction 1-sigma at infinity over the image (needs its size).
+  const UncertaintyGrid grid = projection_uncertainty_grid(result);
+  if (grid.values_px.empty()) {
+    j["projection_uncertainty"] = nullptr;
+  } else {
+    OrderedJson values = OrderedJson::array();
+    for (const double v : grid.values_px) values.push_back(v >= 0.0 ? json_number_or_null(v) : nullptr);
+    j["projection_uncertainty"] = {{"distance", nullptr},
+                                   {"step_px", grid.step_px},
+                                   {"columns", grid.columns},
+                                   {"rows", grid.rows},
+                                   {"values_px", std::move(values)}};
+  }
+  j["warnings"] = result.warnings;
   // nlohmann writes the shortest decimal that reads back to the same double.
   return j.dump(2) + "\n";
 }

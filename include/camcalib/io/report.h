@@ -38,8 +38,9 @@ struct ReportOptions {
   int coverage_rows = 12;
 };
 
-/// The picture files write_report() writes, in the order index.html shows them (the
-/// last, "worst_view.png", only with image files).
+/// The picture files write_report() writes, in the order index.html shows them
+/// ("uncertainty.png" and "uncertainty_distance.png" only when the result has a projection
+/// uncertainty; the last, "worst_view.png", only with image files).
 const std::vector<std::string>& report_picture_names();
 
 /// The frame the pictures are drawn in: the camera's image size, or where that is 0, the

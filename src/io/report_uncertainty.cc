@@ -1,0 +1,220 @@
+#include "report_uncertainty.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "camcalib/uncertainty.h"
+
+namespace camcalib::detail {
+namespace {
+
+const cv::Scalar kWhite(255, 255, 255);
+const cv::Scalar kBlack(0, 0, 0);
+const cv::Scalar kLightGrey(225, 225, 225);
+const cv::Scalar kBlue(200, 90, 30);
+
+std::string fmt(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, format, value);
+  return buffer;
+}
+
+void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.45) {
+  cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, kBlack, 1, cv::LINE_AA);
+}
+
+int text_width(const std::string& s, double scale = 0.45) {
+  int baseline = 0;
+  return cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline).width;
+}
+
+// Levels 1, 2, 5 x 10^k between the smallest and largest value.
+std::vector<double> contour_levels(double low, double high) {
+  std::vector<double> levels;
+  if (!(high > 0.0)) return levels;
+  const double start = std::pow(10.0, std::floor(std::log10(std::max(low, high * 1e-3))));
+  for (double power = start; power <= high; power *= 10.0) {
+    for (const double m : {1.0, 2.0, 5.0}) {
+      if (m * power > low && m * power < high) levels.push_back(m * power);
+    }
+  }
+  return levels;
+}
+
+}  // namespace
+
+cv::Mat draw_uncertainty_map(const CalibrationResult& result, cv::Size image_size) {
+  if (image_size.width <= 1 || image_size.height <= 1) return {};
+  // The uncertainty varies smoothly: computed on a grid of about 48 columns, then
+  // interpolated to the shown size.
+  const double step = std::max(1.0, (image_size.width - 1) / 47.0);
+  const int columns = int(std::ceil((image_size.width - 1) / step)) + 1;
+  const int rows = int(std::ceil((image_size.height - 1) / step)) + 1;
+  cv::Mat coarse(rows, columns, CV_64FC1);
+  cv::Mat coarse_valid(rows, columns, CV_8UC1, cv::Scalar(0));
+  double low = std::numeric_limits<double>::infinity(), high = 0.0;
+  for (int i = 0; i < rows; ++i) {
+    for (int j = 0; j < columns; ++j) {
+      const Eigen::Vector2d pixel(std::min(j * step, image_size.width - 1.0),
+                                  std::min(i * step, image_size.height - 1.0));
+      const ProjectionUncertainty u = projection_uncertainty(result, pixel);
+      coarse.at<double>(i, j) = u.ok ? u.worst_sigma_px : 0.0;
+      if (u.ok) {
+        coarse_valid.at<unsigned char>(i, j) = 255;
+        low = std::min(low, u.worst_sigma_px);
+        high = std::max(high, u.worst_sigma_px);
+      }
+    }
+  }
+  if (!(high > 0.0)) return {};
+  const double scale = std::min(1.0, 640.0 / image_size.width);
+  const cv::Size shown(std::max(2, int(image_size.width * scale)), std::max(2, int(image_size.height * scale)));
+  cv::Mat values, valid;
+  cv::resize(coarse, values, shown, 0, 0, cv::INTER_LINEAR);
+  cv::resize(coarse_valid, valid, shown, 0, 0, cv::INTER_NEAREST);
+  cv::Mat scaled, colours;
+  values.convertTo(scaled, CV_8UC1, 255.0 / high);
+  cv::applyColorMap(scaled, colours, cv::COLORMAP_VIRIDIS);
+  colours.setTo(cv::Scalar(190, 190, 190), ~valid);
+
+  const cv::Rect frame(20, 50, shown.width, shown.height);
+  cv::Mat img(frame.y + frame.height + 20, std::max(760, frame.x + frame.width + 110), CV_8UC3, kWhite);
+  colours.copyTo(img(frame));
+  cv::Mat view = img(frame);
+  std::vector<double> levels = contour_levels(low, high);
+  for (const double level : levels) {
+    cv::Mat above = (values >= level) & valid;
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(above, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
+    const auto inside = [&](cv::Point p) {
+      return p.x > 0 && p.y > 0 && p.x < shown.width - 1 && p.y < shown.height - 1;
+    };
+    cv::Point label_at(-1, -1);
+    for (const auto& c : contours) {
+      for (std::size_t k = 0; k < c.size(); ++k) {
+        const cv::Point a = c[k], b = c[(k + 1) % c.size()];
+        if (inside(a) && inside(b)) {
+          cv::line(view, a, b, kWhite, 1, cv::LINE_AA);
+          if (label_at.x < 0 || a.y < label_at.y) label_at = a;  // the topmost point
+        }
+      }
+    }
+    if (label_at.x >= 0) {
+      cv::putText(view, fmt("%g", level), label_at + cv::Point(3, 12), cv::FONT_HERSHEY_SIMPLEX,
+                  0.38, kWhite, 1, cv::LINE_AA);
+    }
+  }
+  // Colour bar.
+  const cv::Rect bar(frame.x + frame.width + 20, frame.y, 20, frame.height);
+  for (int y = 0; y < bar.height; ++y) {
+    cv::Mat one(1, 1, CV_8UC1, cv::Scalar(255.0 * (bar.height - 1 - y) / std::max(1, bar.height - 1)));
+    cv::Mat c;
+    cv::applyColorMap(one, c, cv::COLORMAP_VIRIDIS);
+    const cv::Vec3b v = c.at<cv::Vec3b>(0, 0);
+    cv::line(img, cv::Point(bar.x, bar.y + y), cv::Point(bar.x + bar.width - 1, bar.y + y),
+             cv::Scalar(v[0], v[1], v[2]));
+  }
+  cv::rectangle(img, bar, kBlack, 1);
+  int last_tick = -100;
+  const auto tick = [&](double value) {
+    const int y = bar.y + int(std::lround((1.0 - value / high) * (bar.height - 1)));
+    if (std::abs(y - last_tick) < 12) return;
+    last_tick = y;
+    cv::line(img, cv::Point(bar.x + bar.width, y), cv::Point(bar.x + bar.width + 4, y), kBlack);
+    text(img, fmt("%.3g", value), cv::Point(bar.x + bar.width + 7, y + 4), 0.38);
+  };
+  tick(high);
+  for (auto level = levels.rbegin(); level != levels.rend(); ++level) tick(*level);
+  tick(0.0);
+  text(img, "px", cv::Point(bar.x, bar.y - 8), 0.4);
+  text(img, "Projection uncertainty at infinity: worst-direction 1-sigma, " + fmt("%.3g", low) +
+                " to " + fmt("%.3g", high) + " px",
+       cv::Point(20, 22), 0.5);
+  text(img, "pixel noise " + fmt("%.3g", result.pixel_noise_px) + " px; white lines: contours in px",
+       cv::Point(20, 42), 0.4);
+  return img;
+}
+
+cv::Mat draw_uncertainty_vs_distance(const CalibrationResult& result, cv::Size image_size) {
+  if (image_size.width <= 0 || image_size.height <= 0) return {};
+  const Eigen::Vector2d centre(0.5 * (image_size.width - 1), 0.5 * (image_size.height - 1));
+  const ProjectionUncertainty at_infinity = projection_uncertainty(result, centre);
+  if (!at_infinity.ok) return {};
+  // From a tenth of the nearest board to a hundred times the farthest.
+  double nearest = std::numeric_limits<double>::infinity(), farthest = 0.0;
+  for (const ViewResult& v : result.views) {
+    if (!v.used) continue;
+    const double d = v.T_cam_board.translation().norm();
+    nearest = std::min(nearest, d);
+    farthest = std::max(farthest, d);
+  }
+  if (!(farthest > 0.0) || !std::isfinite(nearest)) return {};
+  const double x0 = std::log10(0.1 * std::max(nearest, 1e-9 * farthest));
+  const double x1 = std::log10(100.0 * farthest);
+  std::vector<cv::Point2d> curve;
+  double y1 = at_infinity.worst_sigma_px;
+  const int samples = 120;
+  std::vector<double> values;
+  for (int k = 0; k <= samples; ++k) {
+    const double x = x0 + (x1 - x0) * k / samples;
+    const ProjectionUncertainty u = projection_uncertainty(result, centre, std::pow(10.0, x));
+    values.push_back(u.ok ? u.worst_sigma_px : -1.0);
+    if (u.ok) y1 = std::max(y1, u.worst_sigma_px);
+  }
+  y1 *= 1.1;
+  const cv::Rect area(80, 50, 640, 300);
+  cv::Mat img(area.y + area.height + 60, 760, CV_8UC3, kWhite);
+  const auto to_px = [&](double x, double y) {
+    return cv::Point2d(area.x + (x - x0) / (x1 - x0) * area.width,
+                       area.y + area.height - y / y1 * area.height);
+  };
+  for (double e = std::ceil(x0); e <= x1; e += 1.0) {
+    const cv::Point2d p = to_px(e, 0.0);
+    cv::line(img, cv::Point2d(p.x, area.y), p, kLightGrey, 1);
+    const std::string s = fmt("%g", std::pow(10.0, e));
+    text(img, s, cv::Point(int(p.x) - text_width(s, 0.4) / 2, int(p.y) + 16), 0.4);
+  }
+  const double raw = y1 / 5.0;
+  const double power = std::pow(10.0, std::floor(std::log10(raw)));
+  double sy = 10.0 * power;
+  for (const double m : {1.0, 2.0, 5.0}) {
+    if (m * power >= raw) { sy = m * power; break; }
+  }
+  for (double y = 0.0; y <= y1; y += sy) {
+    const cv::Point2d p = to_px(x0, y);
+    cv::line(img, p, cv::Point2d(area.x + area.width, p.y), kLightGrey, 1);
+    const std::string s = fmt("%g", y);
+    text(img, s, cv::Point(int(p.x) - text_width(s, 0.4) - 5, int(p.y) + 4), 0.4);
+  }
+  cv::rectangle(img, area, kBlack, 1);
+  // The value at infinity, dashed.
+  const double y_inf = to_px(x0, at_infinity.worst_sigma_px).y;
+  for (int x = area.x; x < area.x + area.width; x += 12) {
+    cv::line(img, cv::Point(x, int(y_inf)), cv::Point(std::min(x + 6, area.x + area.width), int(y_inf)),
+             kBlack, 1);
+  }
+  for (int k = 0; k < samples; ++k) {
+    if (values[k] < 0.0 || values[k + 1] < 0.0) continue;
+    cv::line(img, to_px(x0 + (x1 - x0) * k / samples, values[k]),
+             to_px(x0 + (x1 - x0) * (k + 1) / samples, values[k + 1]), kBlue, 2, cv::LINE_AA);
+  }
+  // The range of the boards, shaded along the axis.
+  cv::rectangle(img, cv::Point2d(to_px(std::log10(nearest), 0.0).x, area.y + area.height - 6),
+                cv::Point2d(to_px(std::log10(farthest), 0.0).x, area.y + area.height), kBlue, cv::FILLED);
+  text(img, "distance of the point from the camera (board units, log scale)",
+       cv::Point(area.x + area.width / 2 - 230, area.y + area.height + 40));
+  text(img, "Projection uncertainty at the image centre against distance: worst-direction 1-sigma (px)",
+       cv::Point(20, 22), 0.5);
+  text(img, "dashed: at infinity (" + fmt("%.3g", at_infinity.worst_sigma_px) +
+                " px); bar on the axis: distances of the boards",
+       cv::Point(20, 42), 0.4);
+  return img;
+}
+
+}  // namespace camcalib::detail

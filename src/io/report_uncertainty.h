@@ -1,0 +1,20 @@
+// The report's pictures of the projection uncertainty (camcalib/uncertainty.h): a heat
+// map over the image with contours, and the uncertainty at the image centre against the
+// distance of the point. Internal to camcalib::io (report.cc).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "camcalib/calibrate.h"
+
+namespace camcalib::detail {
+
+/// Worst-direction 1-sigma at infinity over an image of `image_size`, with contours and
+/// a colour bar; an empty Mat when the result has no uncertainty.
+cv::Mat draw_uncertainty_map(const CalibrationResult& result, cv::Size image_size);
+
+/// Worst-direction 1-sigma at the image centre against the distance of the point (board
+/// units, log scale), with the value at infinity as a dashed line; empty Mat as above.
+cv::Mat draw_uncertainty_vs_distance(const CalibrationResult& result, cv::Size image_size);
+
+}  // namespace camcalib::detail
