@@ -20,6 +20,7 @@ add_library(camcalib
   models/pinhole_radtan.cc
   pipeline/cost.cc
   pipeline/covariance.cc
+  pipeline/diagnostics.cc
   pipeline/initialise.cc
   pipeline/outliers.cc
   pipeline/problem.cc

@@ -11,6 +11,7 @@
 
 #include "camcalib/homography.h"
 #include "pipeline/covariance.h"
+#include "pipeline/diagnostics.h"
 #include "pipeline/initialise.h"
 #include "pipeline/outliers.h"
 #include "pipeline/problem.h"
@@ -429,6 +430,9 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
              : std::string(": the corners do not reach the image border, and the higher "
                            "coefficients are not held there by data")));
   }
+
+  // --- What looks wrong (docs/method.md, "Warnings") ---
+  detail::add_diagnostics(views, final_system->S, basis, &result);
 
   result.status = Status::kSuccess;
   result.message = "calibrated from " + std::to_string(result.num_used_views) + " views and " +

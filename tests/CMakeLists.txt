@@ -30,6 +30,8 @@ camcalib_add_test(statistics_test SOURCES statistics_test.cc)
 camcalib_add_test(outliers_test SOURCES outliers_test.cc)
 camcalib_add_test(wide_calibration_test SOURCES wide_calibration_test.cc)
 camcalib_add_test(initialise_test SOURCES initialise_test.cc)
+camcalib_add_test(diagnostics_test SOURCES diagnostics_test.cc)
+target_include_directories(diagnostics_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(initialise_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # --- OpenCV agreement and everything OpenCV-facing ---

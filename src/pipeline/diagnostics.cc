@@ -1,0 +1,317 @@
+#include "pipeline/diagnostics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "camcalib/models/models.h"
+#include "pipeline/views.h"
+
+namespace camcalib::detail {
+namespace {
+
+std::string fmt(const char* format, double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, format, value);
+  return buffer;
+}
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (size_t i = 0; i < items.size(); ++i) {
+    out += (i == 0 ? "" : (i + 1 == items.size() ? " and " : ", ")) + items[i];
+  }
+  return out;
+}
+
+bool has_image(const Camera& camera) {
+  return camera.image_width() > 1 && camera.image_height() > 1;
+}
+
+}  // namespace
+
+std::string outlier_warning(const std::vector<View>& views, const CalibrationResult& result) {
+  int rejected = 0, total = 0;
+  std::vector<std::pair<int, size_t>> per_view;  // (outliers, view index)
+  std::vector<double> all_radius, rejected_radius;
+  const Camera& camera = result.camera;
+  const Eigen::Vector2d centre(camera.params()[kCx], camera.params()[kCy]);
+  for (size_t v = 0; v < result.views.size() && v < views.size(); ++v) {
+    const ViewResult& vr = result.views[v];
+    if (!vr.used && vr.num_outliers == 0) continue;  // skipped before the fit
+    total += vr.num_points;
+    rejected += vr.num_outliers;
+    if (vr.num_outliers > 0) per_view.emplace_back(vr.num_outliers, v);
+    for (const Eigen::Vector2d& p : views[v].image_points) all_radius.push_back((p - centre).norm());
+    for (const int k : vr.outlier_indices) {
+      if (k >= 0 && static_cast<size_t>(k) < views[v].image_points.size()) {
+        rejected_radius.push_back((views[v].image_points[k] - centre).norm());
+      }
+    }
+  }
+  if (rejected == 0 || total == 0) return {};
+  const double fraction = static_cast<double>(rejected) / total;
+  // At large radius: the outer fifth of the corners' radii holds most of the outliers.
+  std::vector<double> sorted = all_radius;
+  std::sort(sorted.begin(), sorted.end());
+  const double outer = sorted[static_cast<size_t>(0.8 * static_cast<double>(sorted.size() - 1))];
+  const double outer_share =
+      rejected_radius.empty()
+          ? 0.0
+          : static_cast<double>(std::count_if(rejected_radius.begin(), rejected_radius.end(),
+                                              [&](double r) { return r > outer; })) /
+                static_cast<double>(rejected_radius.size());
+  // In a few views: the fewest views that hold 80% of the outliers are a fifth of the
+  // views or fewer.
+  std::sort(per_view.begin(), per_view.end(),
+            [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+  int views_with_data = 0;
+  for (const ViewResult& vr : result.views) views_with_data += (vr.used || vr.num_outliers > 0) ? 1 : 0;
+  size_t few = 0;
+  for (int held = 0; few < per_view.size() && held < 0.8 * rejected; ++few) held += per_view[few].first;
+  const bool radial = rejected >= 5 && outer_share >= 0.6;
+  const bool concentrated = rejected >= 5 && views_with_data >= 5 &&
+                            static_cast<double>(few) <= 0.2 * views_with_data;
+  if (fraction <= 0.02 && !radial && !concentrated) return {};
+  std::string line = std::to_string(rejected) + " of " + std::to_string(total) + " corners (" +
+                     fmt("%.1f", 100.0 * fraction) + "%) were rejected as outliers";
+  if (radial) {
+    line += ", " + fmt("%.0f", 100.0 * outer_share) +
+            "% of them in the outer fifth of the image radius: the lens model does not fit the "
+            "lens there; try a wide-angle model (kb4, ds, eucm) or more distortion coefficients";
+  }
+  if (concentrated || (!radial && fraction > 0.02)) {
+    std::vector<std::string> names;
+    for (size_t i = 0; i < std::min<size_t>(std::max<size_t>(few, 1), 8); ++i) {
+      const size_t v = per_view[i].second;
+      names.push_back(view_label(views[v], v) + " (" + std::to_string(per_view[i].first) + ")");
+    }
+    line += std::string(radial ? "; " : ", ") + "most of them in " + join(names) +
+            ": the detections there look wrong; check those images, try another detector, "
+            "or re-shoot those views";
+  }
+  return line;
+}
+
+std::string folding_warning(const Camera& camera) {
+  if (!has_image(camera)) return {};
+  const CameraParams& p = camera.params();
+  const double w = camera.image_width() - 1.0, h = camera.image_height() - 1.0;
+  constexpr int kSamples = 40;
+  // The rays tried: those of a grid of pixels, and (for the pinhole models, which fold
+  // where unprojection may not reach) a grid of the normalised plane 1.5 times as wide as
+  // the image seen through an ideal pinhole of the same K.
+  std::vector<Eigen::Vector3d> rays;
+  double max_radius = 0.0;  // the normalised radius the image reaches
+  for (int i = 0; i <= kSamples; ++i) {
+    for (int j = 0; j <= kSamples; ++j) {
+      const Eigen::Vector2d pixel(w * j / kSamples, h * i / kSamples);
+      const Eigen::Vector2d xy((pixel.x() - p[kCx]) / p[kFx], (pixel.y() - p[kCy]) / p[kFy]);
+      max_radius = std::max(max_radius, xy.norm());
+      rays.emplace_back(1.5 * xy.x(), 1.5 * xy.y(), 1.0);
+      Eigen::Vector3d b;
+      if (!camera.unproject(pixel, &b)) continue;  // the valid-region warning says it
+      if (b.z() > 1e-9) max_radius = std::max(max_radius, b.head<2>().norm() / b.z());
+      rays.push_back(b);
+    }
+  }
+  for (const Eigen::Vector3d& ray : rays) {
+    const Eigen::Vector3d b = ray.normalized();
+    Eigen::Vector2d q;
+    Eigen::Matrix<double, 2, 3> J;
+    if (!camera.project(b, &q, &J)) continue;
+    if (q.x() < 0.0 || q.y() < 0.0 || q.x() > w || q.y() > h) continue;
+    // d pixel / d (two tangent directions of the ray): a fold makes it singular or
+    // flips its sign.
+    Eigen::Vector3d e1 = Eigen::Vector3d(0.0, 1.0, 0.0).cross(b);
+    if (e1.norm() < 1e-6) continue;
+    e1.normalize();
+    const Eigen::Vector3d e2 = b.cross(e1);
+    Eigen::Matrix2d D;
+    D.col(0) = J * e1;
+    D.col(1) = J * e2;
+    if (!(D.determinant() > 0.0)) {
+      return std::string("the fitted distortion folds inside the image: its Jacobian is "
+                         "singular or flips near pixel (") + fmt("%.0f", q.x()) + ", " +
+             fmt("%.0f", q.y()) + "), so two rays meet one pixel there; estimate fewer "
+             "coefficients or add views with corners near that part of the image";
+    }
+  }
+  if (camera.model() == CameraModel::kOpencv8 && max_radius > 0.0) {
+    // 1 + k4 r^2 + k5 r^4 + k6 r^6 = 0 for some r the image reaches.
+    const double k4 = p[camera.param_index("k4")], k5 = p[camera.param_index("k5")],
+                 k6 = p[camera.param_index("k6")];
+    const double r_max = 1.05 * max_radius;
+    constexpr int kSteps = 2000;
+    for (int s = 0; s <= kSteps; ++s) {
+      const double r2 = r_max * r_max * s / kSteps;
+      if (!(1.0 + r2 * (k4 + r2 * (k5 + r2 * k6)) > 0.0)) {
+        return "the rational denominator 1 + k4 r^2 + k5 r^4 + k6 r^6 of the fitted opencv8 "
+               "model reaches 0 at radius " + fmt("%.3g", std::sqrt(r2)) +
+               " (normalised), inside the image: projection is undefined there; estimate "
+               "fewer coefficients or use a wide-angle model";
+      }
+    }
+  }
+  return {};
+}
+
+std::vector<std::string> determination_warnings(const CalibrationResult& result,
+                                                const Eigen::MatrixXd& reduced_S,
+                                                const Eigen::MatrixXd& basis) {
+  std::vector<std::string> out;
+  const Camera& camera = result.camera;
+  const int n = camera.num_params();
+  if (result.covariance.rows() != n || result.std_dev.size() != n) return out;
+  // How far one standard deviation moves the farthest corner of the image (or the
+  // principal point plus a focal length without an image size).
+  // (The corner or, outside the valid region, the farthest pixel towards the centre that
+  // unprojects.)
+  const Eigen::Vector2d principal(camera.params()[kCx], camera.params()[kCy]);
+  Eigen::Vector2d far_pixel = principal + Eigen::Vector2d(camera.params()[kFx], 0.0);
+  if (has_image(camera)) far_pixel = Eigen::Vector2d(0.0, 0.0);
+  Eigen::Vector3d bearing;
+  ParamJacobian J;
+  Eigen::Vector2d q;
+  bool have_J = false;
+  for (int t = 20; t > 0 && !have_J; --t) {
+    const Eigen::Vector2d pixel = principal + (t / 20.0) * (far_pixel - principal);
+    have_J = camera.unproject(pixel, &bearing) && camera.project(bearing, &q, nullptr, &J);
+  }
+  std::vector<std::string> weak;
+  for (int p = 0; p < n; ++p) {
+    if (!result.estimated[static_cast<size_t>(p)]) continue;
+    const double value = camera.params()[p], sd = result.std_dev[p];
+    if (!(sd >= 0.5 * std::abs(value))) continue;
+    const double moves = have_J ? (J.col(p) * sd).norm() : 0.0;
+    if (moves > 0.5) {
+      weak.push_back(std::string(camera.param_name(p)) + " = " + fmt("%.3g", value) + " +- " +
+                     fmt("%.2g", sd) + " (1 sigma moves the image corner " + fmt("%.2g", moves) + " px)");
+    }
+  }
+  if (!weak.empty()) {
+    out.push_back("parameters not determined by the data: " + join(weak) +
+                  "; add views that fill the image, or estimate fewer coefficients");
+  }
+  std::vector<std::string> pairs;
+  for (int a = 0; a < n; ++a) {
+    for (int b = a + 1; b < n; ++b) {
+      if (!result.estimated[static_cast<size_t>(a)] || !result.estimated[static_cast<size_t>(b)]) continue;
+      const double denominator = std::sqrt(result.covariance(a, a) * result.covariance(b, b));
+      if (!(denominator > 0.0)) continue;
+      const double rho = result.covariance(a, b) / denominator;
+      if (std::abs(rho) > 0.99) {
+        pairs.push_back(std::string(camera.param_name(a)) + "/" + camera.param_name(b) + " " +
+                        fmt("%.4f", rho));
+      }
+    }
+  }
+  if (!pairs.empty()) {
+    out.push_back("parameters the data do not separate (correlation above 0.99): " + join(pairs) +
+                  "; their values trade off against each other (the projection may still be "
+                  "well determined: see the projection uncertainty)");
+  }
+  // A near-null direction of the Jacobi-scaled reduced system.
+  const int k = static_cast<int>(reduced_S.rows());
+  if (k > 1 && reduced_S.cols() == k && basis.cols() == k) {
+    Eigen::VectorXd scale(k);
+    for (int i = 0; i < k; ++i) scale[i] = reduced_S(i, i) > 0.0 ? 1.0 / std::sqrt(reduced_S(i, i)) : 0.0;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scale.asDiagonal() * reduced_S *
+                                                                scale.asDiagonal());
+    if (eigen.info() == Eigen::Success && eigen.eigenvalues()[k - 1] > 0.0) {
+      const double ratio = eigen.eigenvalues()[0] / eigen.eigenvalues()[k - 1];
+      if (ratio < 1e-8) {
+        const Eigen::VectorXd direction = basis * eigen.eigenvectors().col(0);
+        std::vector<std::string> names;
+        for (int p = 0; p < n; ++p) {
+          if (std::abs(direction[p]) > 0.3 * direction.cwiseAbs().maxCoeff()) names.push_back(camera.param_name(p));
+        }
+        out.push_back("the data barely determine a combination of " + join(names) +
+                      " (condition number " + fmt("%.2g", 1.0 / ratio) +
+                      " of the reduced system): tilt the board in more directions, or estimate "
+                      "fewer parameters");
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> coverage_warnings(const std::vector<View>& views,
+                                           const CalibrationResult& result) {
+  std::vector<std::string> out;
+  const Camera& camera = result.camera;
+  if (result.num_used_views < 6) {
+    out.push_back("only " + std::to_string(result.num_used_views) +
+                  " views were used: with fewer than about 10 views the camera is poorly "
+                  "determined; add views from different angles and distances");
+  }
+  // Tilt of each board from fronto-parallel: the angle of its normal to the optical axis.
+  double max_tilt = 0.0;
+  for (const ViewResult& vr : result.views) {
+    if (!vr.used) continue;
+    const Eigen::Vector3d normal = vr.T_cam_board.rotation().col(2);
+    max_tilt = std::max(max_tilt, std::acos(std::min(1.0, std::abs(normal.z()))));
+  }
+  const double max_tilt_deg = max_tilt * 180.0 / M_PI;
+  if (result.num_used_views > 0 && max_tilt_deg < 20.0 && result.estimated[kFx]) {
+    out.push_back("no board is tilted more than " + fmt("%.0f", max_tilt_deg) +
+                  " degrees from facing the camera: the focal length is then poorly separated "
+                  "from the distance (fx +- " + fmt("%.2g", result.std_dev[kFx]) +
+                  " px); add views with the board tilted 30 to 45 degrees");
+  }
+  if (!has_image(camera)) return out;
+  const double w = camera.image_width(), h = camera.image_height();
+  bool left = false, right = false, top = false, bottom = false;
+  bool corner[4] = {false, false, false, false};  // top-left, top-right, bottom-left, bottom-right
+  for (size_t v = 0; v < views.size() && v < result.views.size(); ++v) {
+    if (!result.views[v].used) continue;
+    for (const Eigen::Vector2d& p : views[v].image_points) {
+      const double x = p.x() / w, y = p.y() / h;
+      left |= x < 0.1;
+      right |= x > 0.9;
+      top |= y < 0.1;
+      bottom |= y > 0.9;
+      if (y < 0.2 && x < 0.2) corner[0] = true;
+      if (y < 0.2 && x > 0.8) corner[1] = true;
+      if (y > 0.8 && x < 0.2) corner[2] = true;
+      if (y > 0.8 && x > 0.8) corner[3] = true;
+    }
+  }
+  std::vector<std::string> missing;
+  if (!left) missing.push_back("the left border");
+  if (!right) missing.push_back("the right border");
+  if (!top) missing.push_back("the top border");
+  if (!bottom) missing.push_back("the bottom border");
+  static const char* kCorners[] = {"the top-left corner", "the top-right corner",
+                                   "the bottom-left corner", "the bottom-right corner"};
+  for (int c = 0; c < 4; ++c) {
+    if (!corner[c]) missing.push_back(kCorners[c]);
+  }
+  if (!missing.empty()) {
+    out.push_back("no corner was detected near " + join(missing) +
+                  " of the image (within 10% of a border, 20% of a corner): the distortion is "
+                  "extrapolated there; add views with the board in those parts of the image");
+  }
+  return out;
+}
+
+void add_diagnostics(const std::vector<View>& views, const Eigen::MatrixXd& reduced_S,
+                     const Eigen::MatrixXd& basis, CalibrationResult* result) {
+  if (std::string line = outlier_warning(views, *result); !line.empty()) {
+    result->warnings.push_back(std::move(line));
+  }
+  if (std::string line = folding_warning(result->camera); !line.empty()) {
+    result->warnings.push_back(std::move(line));
+  }
+  for (std::string& line : determination_warnings(*result, reduced_S, basis)) {
+    result->warnings.push_back(std::move(line));
+  }
+  for (std::string& line : coverage_warnings(views, *result)) {
+    result->warnings.push_back(std::move(line));
+  }
+}
+
+}  // namespace camcalib::detail

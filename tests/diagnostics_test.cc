@@ -1,0 +1,163 @@
+// The warnings of a calibration that succeeded but should not be trusted blindly
+// (src/pipeline/diagnostics.h): each is raised where it should be, and none on a good
+// calibration.
+#include "pipeline/diagnostics.h"
+
+#include <algorithm>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "support/synthetic.h"
+
+namespace camcalib {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using testing::make_scene;
+using testing::SyntheticOptions;
+
+CalibrationOptions sized_options() {
+  CalibrationOptions options;
+  options.image_width = 1280;
+  options.image_height = 960;
+  return options;
+}
+
+std::string all_warnings(const CalibrationResult& result) {
+  std::string out;
+  for (const std::string& w : result.warnings) out += w + "\n";
+  return out;
+}
+
+// Boards that fill the image, tilted: nothing to say.
+SyntheticOptions good_board() {
+  SyntheticOptions board;
+  board.num_views = 20;
+  board.noise_px = 0.3;
+  board.distance = 1.3;
+  board.max_tilt = 0.7;
+  board.seed = 7;
+  return board;
+}
+
+TEST(Diagnostics, NoneOnAGoodCalibration) {
+  const auto scene = make_scene(testing::default_synthetic_camera(), good_board());
+  CalibrationOptions options = sized_options();
+  options.coefficients = std::vector<std::string>{"k1", "k2", "p1", "p2"};
+  const CalibrationResult result = calibrate(scene.views, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_TRUE(result.warnings.empty()) << all_warnings(result);
+}
+
+TEST(Diagnostics, OutliersInAFewViewsNameThemAndSuggestTheDetection) {
+  auto scene = make_scene(testing::default_synthetic_camera(), good_board());
+  for (const int v : {4, 11}) {  // Every third corner of two views is 6 px off.
+    for (size_t i = 0; i < scene.views[v].image_points.size(); i += 3) {
+      scene.views[v].image_points[i] += Eigen::Vector2d(6.0, -4.0);
+    }
+  }
+  const CalibrationResult result = calibrate(scene.views, sized_options());
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_THAT(all_warnings(result),
+              AllOf(HasSubstr("were rejected as outliers"), HasSubstr("view view4"),
+                    HasSubstr("view view11"), HasSubstr("another detector")));
+}
+
+TEST(Diagnostics, OutliersAtLargeRadiusSuggestAnotherModel) {
+  auto scene = make_scene(testing::default_synthetic_camera(), good_board());
+  const Eigen::Vector2d centre(640.5, 478.2);
+  for (View& view : scene.views) {  // The corners beyond 560 px from the centre, pushed out.
+    for (Eigen::Vector2d& p : view.image_points) {
+      if ((p - centre).norm() > 560.0) p += 5.0 * (p - centre).normalized();
+    }
+  }
+  const CalibrationResult result = calibrate(scene.views, sized_options());
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_THAT(all_warnings(result), AllOf(HasSubstr("outer fifth of the image radius"),
+                                          HasSubstr("wide-angle model")));
+}
+
+TEST(Diagnostics, MoreThanTwoPercentSpreadOutIsStillSaid) {
+  auto scene = make_scene(testing::default_synthetic_camera(), good_board());
+  int k = 0;
+  for (View& view : scene.views) {  // 1 corner in 25, everywhere.
+    for (size_t i = (k++ % 25); i < view.image_points.size(); i += 25) {
+      view.image_points[i] += Eigen::Vector2d(-5.0, 5.0);
+    }
+  }
+  const CalibrationResult result = calibrate(scene.views, sized_options());
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_GT(result.num_outliers, 0.02 * 20 * 88);
+  EXPECT_THAT(all_warnings(result), HasSubstr("were rejected as outliers"));
+}
+
+TEST(Diagnostics, FoldingDistortionIsSaid) {
+  const Camera good = testing::default_synthetic_camera();
+  EXPECT_EQ(detail::folding_warning(good), "");
+  Camera folding = good;
+  folding.set_param(kP1, 0.2);  // tangential strong enough to fold inside the image
+  EXPECT_THAT(detail::folding_warning(folding), HasSubstr("folds inside the image"));
+  Camera no_size = folding;
+  no_size.set_image_size(0, 0);
+  EXPECT_EQ(detail::folding_warning(no_size), "");
+}
+
+TEST(Diagnostics, RationalDenominatorRootInsideTheImageIsSaid) {
+  CameraParams params = CameraParams::Zero(model_info(CameraModel::kOpencv8).num_params);
+  params[kFx] = params[kFy] = 500.0;
+  params[kCx] = 639.5;
+  params[kCy] = 479.5;
+  Camera camera(CameraModel::kOpencv8, params, 1280, 960);
+  EXPECT_EQ(detail::folding_warning(camera), "");
+  camera.set_param(camera.param_index("k4"), -1.0);  // 1 - r^2: a root at r = 1 < 1.6
+  EXPECT_THAT(detail::folding_warning(camera), HasSubstr("rational denominator"));
+}
+
+TEST(Diagnostics, SmallCentredBoardsLeaveCoefficientsUndeterminedAndBordersUncovered) {
+  SyntheticOptions board;
+  board.num_views = 12;
+  board.noise_px = 0.3;
+  board.distance = 5.0;  // a small board in the middle of the image
+  const auto scene = make_scene(testing::default_synthetic_camera(), board);
+  const CalibrationResult result = calibrate(scene.views, sized_options());
+  ASSERT_TRUE(result.ok()) << result.message;
+  const std::string warnings = all_warnings(result);
+  EXPECT_THAT(warnings, AllOf(HasSubstr("parameters not determined by the data"), HasSubstr("k3")));
+  EXPECT_THAT(warnings, AllOf(HasSubstr("no corner was detected near the left border"),
+                              HasSubstr("the bottom-right corner")));
+  EXPECT_THAT(warnings, HasSubstr("correlation above 0.99"));
+}
+
+TEST(Diagnostics, NearNullDirectionOfTheReducedSystemIsNamed) {
+  const auto scene = make_scene(testing::default_synthetic_camera(), good_board());
+  const CalibrationResult result = calibrate(scene.views, sized_options());
+  ASSERT_TRUE(result.ok());
+  Eigen::MatrixXd basis = Eigen::MatrixXd::Zero(result.camera.num_params(), 2);
+  basis(kFx, 0) = 1.0;
+  basis(kCx, 1) = 1.0;
+  Eigen::MatrixXd S(2, 2);
+  S << 4.0, 2.0 * (1.0 - 1e-10), 2.0 * (1.0 - 1e-10), 1.0;
+  const auto lines = detail::determination_warnings(result, S, basis);
+  ASSERT_FALSE(lines.empty());
+  EXPECT_THAT(lines.back(), AllOf(HasSubstr("barely determine a combination of fx and cx"),
+                                  HasSubstr("condition number")));
+}
+
+TEST(Diagnostics, FewViewsAndNoTiltAreSaid) {
+  SyntheticOptions board = good_board();
+  board.num_views = 4;
+  board.max_tilt = 0.15;
+  const auto scene = make_scene(testing::default_synthetic_camera(), board);
+  CalibrationOptions options = sized_options();
+  options.coefficients = std::vector<std::string>{"k1", "k2"};
+  const CalibrationResult result = calibrate(scene.views, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_THAT(all_warnings(result), AllOf(HasSubstr("only 4 views were used"),
+                                          HasSubstr("no board is tilted more than")));
+}
+
+}  // namespace
+}  // namespace camcalib
