@@ -979,6 +979,9 @@ const char* hint_for(Status status) {
     case Status::kNoConvergence:
       return "check the corner files for mismatched points, or estimate less "
              "(--distortion k1,k2)";
+    case Status::kDisconnectedCameras:
+      return "take frames in which the cut-off cameras and a connected one see the board at "
+             "once";
     case Status::kInvalidInput:
       return "check the corner files and the options";
     case Status::kSuccess:

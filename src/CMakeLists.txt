@@ -11,6 +11,7 @@ add_library(camcalib
   extrinsics.cc
   distortion_init.cc
   calibrate.cc
+  rig.cc
   models/double_sphere.cc
   models/eucm.cc
   models/kb4.cc
@@ -22,6 +23,7 @@ add_library(camcalib
   pipeline/initialise.cc
   pipeline/outliers.cc
   pipeline/problem.cc
+  pipeline/rig_cost.cc
   pipeline/views.cc
 )
 add_library(camcalib::camcalib ALIAS camcalib)

@@ -27,6 +27,7 @@ const char* status_name(Status status) {
     case Status::kCollinearPoints: return "collinear points";
     case Status::kDegenerateViews: return "degenerate views";
     case Status::kNoConvergence: return "no convergence";
+    case Status::kDisconnectedCameras: return "disconnected cameras";
   }
   return "unknown";
 }

@@ -93,6 +93,8 @@ enum class Status {
   kCollinearPoints,    ///< Views whose points lie on a line (too few usable views remain).
   kDegenerateViews,    ///< Views all parallel, or intrinsics not determined by the data.
   kNoConvergence,      ///< The refinement did not converge.
+  /// Rig cameras not connected to the reference through shared frames (camcalib/rig.h).
+  kDisconnectedCameras,
 };
 
 /// "success", "invalid input", "too few views", ...

@@ -1,0 +1,787 @@
+#include "camcalib/rig.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include <ceres/ceres.h>
+#include <Eigen/Dense>
+
+#include "pipeline/cost.h"
+#include "pipeline/outliers.h"
+#include "pipeline/problem.h"
+#include "pipeline/rig_cost.h"
+#include "pipeline/views.h"
+
+namespace camcalib {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string format_number(double value) {
+  std::ostringstream out;
+  out.precision(3);
+  out << value;
+  return out.str();
+}
+
+RigResult fail(RigResult result, Status status, std::string message, Clock::time_point start) {
+  result.status = status;
+  result.message = std::move(message);
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  for (RigCameraResult& camera : result.cameras) {
+    if (!camera.T_cam_ref.matrix().allFinite()) camera.T_cam_ref = SE3();
+    if (!camera.T_cam_ref_covariance.allFinite()) camera.T_cam_ref_covariance.setZero();
+    if (!camera.T_cam_ref_std_dev.allFinite()) camera.T_cam_ref_std_dev.setZero();
+    if (!std::isfinite(camera.rms_px)) camera.rms_px = 0.0;
+  }
+  for (RigFrameResult& frame : result.frames) {
+    if (!frame.T_ref_board.matrix().allFinite()) frame.T_ref_board = SE3();
+    if (!std::isfinite(frame.rms_px)) frame.rms_px = 0.0;
+  }
+  if (!std::isfinite(result.rms_px)) result.rms_px = 0.0;
+  return result;
+}
+
+// The power of two nearest the largest board coordinate, as calibrate() takes it (the
+// problem's numbers near 1 whatever the board's unit).
+double board_unit(const RigObservations& rig) {
+  double largest = 0.0;
+  for (const RigCameraObservations& camera : rig.cameras) {
+    for (const View& view : camera.views) {
+      for (const Eigen::Vector2d& b : view.board_points) {
+        if (b.allFinite()) largest = std::max(largest, b.cwiseAbs().maxCoeff());
+      }
+    }
+  }
+  if (!(largest > 0.0) || !std::isfinite(largest)) return 1.0;
+  int exponent = 0;
+  std::frexp(largest * (4.0 / 3.0), &exponent);
+  return std::ldexp(1.0, exponent - 1);
+}
+
+// A robust average of rigid transforms (each camera's pose from one shared frame): the
+// geometric median of the rotations on SO(3) and of the translations, by Weiszfeld's
+// iteration (Hartley, Aftab, Trumpf, "L1 rotation averaging using the Weiszfeld
+// algorithm", CVPR 2011), each started from the sample nearest all others. One bad frame
+// (a mis-detected board) moves it little, unlike the mean or the first frame.
+SE3 robust_average(const std::vector<SE3>& samples) {
+  const size_t n = samples.size();
+  if (n == 1) return samples[0];
+  // The medoid: least sum of rotation angles plus translation distances (relative).
+  double scale = 0.0;
+  for (const SE3& s : samples) scale = std::max(scale, s.translation().norm());
+  scale = scale > 0.0 ? scale : 1.0;
+  size_t medoid = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < n; ++i) {
+    double sum = 0.0;
+    for (size_t j = 0; j < n; ++j) {
+      sum += so3_log(samples[i].quaternion().conjugate() * samples[j].quaternion()).norm() +
+             (samples[i].translation() - samples[j].translation()).norm() / scale;
+    }
+    if (sum < best) {
+      best = sum;
+      medoid = i;
+    }
+  }
+  Eigen::Quaterniond q = samples[medoid].quaternion();
+  Eigen::Vector3d t = samples[medoid].translation();
+  constexpr double kTiny = 1e-15;
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    Eigen::Vector3d numerator = Eigen::Vector3d::Zero();
+    double denominator = 0.0;
+    for (const SE3& s : samples) {
+      const Eigen::Vector3d v = so3_log(q.conjugate() * s.quaternion());
+      const double norm = v.norm();
+      if (norm < kTiny) continue;
+      numerator += v / norm;
+      denominator += 1.0 / norm;
+    }
+    if (denominator == 0.0) break;
+    const Eigen::Vector3d step = numerator / denominator;
+    q = (q * so3_exp(step)).normalized();
+    if (step.norm() < 1e-14) break;
+  }
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    Eigen::Vector3d numerator = Eigen::Vector3d::Zero();
+    double denominator = 0.0;
+    for (const SE3& s : samples) {
+      const double norm = (s.translation() - t).norm();
+      if (norm < kTiny * scale) continue;
+      numerator += s.translation() / norm;
+      denominator += 1.0 / norm;
+    }
+    if (denominator == 0.0) break;
+    const Eigen::Vector3d next = numerator / denominator;
+    const double moved = (next - t).norm();
+    t = next;
+    if (moved < 1e-14 * scale) break;
+  }
+  return SE3(q, t);
+}
+
+// One camera's view of one frame in the joint problem.
+struct Observation {
+  int camera = 0;
+  int frame = 0;
+  int view = 0;  // Into the camera's views.
+};
+
+struct CameraState {
+  CameraModel model = CameraModel::kPinholeRadtan;
+  CameraParams params;
+  Eigen::MatrixXd basis;  // n x k: the free directions of its parameters.
+  int offset = 0;         // Of its k parameters in the reduced system.
+  int pose_offset = -1;   // Of its T_cam_ref tangent (-1: the reference).
+  SE3 T_cam_ref;
+  CalibrationResult alone;  // calibrate() on its views alone.
+  std::vector<std::vector<char>> inlier;  // Per view, per point.
+};
+
+// r = observed - projected for one camera's view of a frame; false outside the valid
+// region.
+bool view_residuals(const CameraState& camera, const SE3& T_ref_board, const View& view,
+                    std::vector<Eigen::Vector2d>* residuals) {
+  const SE3 T_cam_board = camera.T_cam_ref * T_ref_board;
+  residuals->resize(view.board_points.size());
+  bool ok = true;
+  for (size_t i = 0; i < view.board_points.size(); ++i) {
+    const Eigen::Vector2d& b = view.board_points[i];
+    Eigen::Vector2d pixel;
+    if (!project_with_model(camera.model, camera.params.data(),
+                            T_cam_board * Eigen::Vector3d(b.x(), b.y(), 0.0), &pixel)) {
+      (*residuals)[i].setConstant(std::numeric_limits<double>::infinity());
+      ok = false;
+      continue;
+    }
+    (*residuals)[i] = view.image_points[i] - pixel;
+  }
+  return ok;
+}
+
+// The Gauss-Newton normal equations of the joint problem at the current point with the
+// frame poses eliminated (the Schur complement; docs/method.md, "Rigs"), over the
+// parameters [each camera's free directions; each non-reference T_cam_ref tangent]. One
+// pass over the frames, so linear in their number.
+struct RigSystem {
+  bool ok = false;
+  Eigen::MatrixXd S;
+  double ssr = 0.0;
+  int num_points = 0;
+};
+
+RigSystem rig_system(const std::vector<CameraState>& cameras,
+                     const std::vector<std::vector<Observation>>& frame_observations,
+                     const std::vector<SE3>& T_ref_board, const RigObservations& rig, int size) {
+  RigSystem system;
+  system.S.setZero(size, size);
+  Eigen::MatrixXd H_xf(size, 6);
+  using Local = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCameraParams + 6,
+                              kMaxCameraParams + 6>;
+  using LocalFrame = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxCameraParams + 6, 6>;
+  for (size_t f = 0; f < frame_observations.size(); ++f) {
+    if (frame_observations[f].empty()) continue;
+    H_xf.setZero();
+    Eigen::Matrix<double, 6, 6> H_ff = Eigen::Matrix<double, 6, 6>::Zero();
+    const Eigen::Matrix3d R_ref_board = T_ref_board[f].rotation();
+    for (const Observation& o : frame_observations[f]) {
+      const CameraState& camera = cameras[static_cast<size_t>(o.camera)];
+      const View& view = rig.cameras[static_cast<size_t>(o.camera)].views[static_cast<size_t>(o.view)];
+      const std::vector<char>& inlier = camera.inlier[static_cast<size_t>(o.view)];
+      const int k = static_cast<int>(camera.basis.cols());
+      const bool has_pose = camera.pose_offset >= 0;
+      const int local = k + (has_pose ? 6 : 0);
+      Local H_ll = Local::Zero(local, local);
+      LocalFrame H_lf = LocalFrame::Zero(local, 6);
+      const Eigen::Matrix3d R_cam_ref = camera.T_cam_ref.rotation();
+      Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCameraParams + 6> J_l(2, local);
+      ParamJacobian J_params;
+      Eigen::Matrix<double, 2, 3> J_point;
+      for (size_t i = 0; i < view.board_points.size(); ++i) {
+        if (!inlier[i]) continue;
+        const Eigen::Vector2d& b = view.board_points[i];
+        const Eigen::Vector3d p_ref = R_ref_board * Eigen::Vector3d(b.x(), b.y(), 0.0) +
+                                      T_ref_board[f].translation();
+        const Eigen::Vector3d p_cam = R_cam_ref * p_ref + camera.T_cam_ref.translation();
+        Eigen::Vector2d pixel;
+        if (!project_with_model(camera.model, camera.params.data(), p_cam, &pixel, &J_params,
+                                &J_point)) {
+          return system;
+        }
+        if (k > 0) J_l.leftCols(k) = J_params * camera.basis;
+        if (has_pose) {
+          J_l.block<2, 3>(0, k) = J_point;
+          J_l.block<2, 3>(0, k + 3) = -J_point * skew(p_cam);
+        }
+        const Eigen::Matrix<double, 2, 3> J_ref = J_point * R_cam_ref;
+        Eigen::Matrix<double, 2, 6> J_f;
+        J_f.leftCols<3>() = J_ref;
+        J_f.rightCols<3>() = -J_ref * skew(p_ref);
+        H_ll.noalias() += J_l.transpose() * J_l;
+        H_lf.noalias() += J_l.transpose() * J_f;
+        H_ff.noalias() += J_f.transpose() * J_f;
+        system.ssr += (pixel - view.image_points[i]).squaredNorm();
+        ++system.num_points;
+      }
+      // Scatter the local blocks into the camera's and its pose's rows.
+      const auto row = [&](int l) { return l < k ? camera.offset + l : camera.pose_offset + (l - k); };
+      for (int a = 0; a < local; ++a) {
+        H_xf.row(row(a)) += H_lf.row(a);
+        for (int c = 0; c < local; ++c) system.S(row(a), row(c)) += H_ll(a, c);
+      }
+    }
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H_ff);
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return system;
+    system.S.noalias() -= H_xf * ldlt.solve(H_xf.transpose());
+  }
+  system.ok = system.S.allFinite() && std::isfinite(system.ssr);
+  return system;
+}
+
+// S^-1 after Jacobi scaling; false when S is (nearly) singular.
+bool invert(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse, int* weakest) {
+  const int k = static_cast<int>(S.rows());
+  if (k == 0) {
+    inverse->resize(0, 0);
+    return true;
+  }
+  Eigen::VectorXd scale(k);
+  for (int i = 0; i < k; ++i) scale[i] = S(i, i) > 0.0 ? 1.0 / std::sqrt(S(i, i)) : 0.0;
+  const Eigen::MatrixXd S_scaled = scale.asDiagonal() * S * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(S_scaled);
+  if (eigen.info() != Eigen::Success) return false;
+  if (!(scale.minCoeff() > 0.0) || !(eigen.eigenvalues()[0] > 1e-12 * eigen.eigenvalues()[k - 1])) {
+    eigen.eigenvectors().col(0).cwiseAbs().maxCoeff(weakest);
+    return false;
+  }
+  *inverse = scale.asDiagonal() * eigen.eigenvectors() *
+             eigen.eigenvalues().cwiseInverse().asDiagonal() * eigen.eigenvectors().transpose() *
+             scale.asDiagonal();
+  return inverse->allFinite();
+}
+
+std::string join(const std::vector<std::string>& names) {
+  std::string out;
+  for (size_t i = 0; i < names.size(); ++i) {
+    out += (i == 0 ? "" : (i + 1 == names.size() ? " and " : ", ")) + names[i];
+  }
+  return out;
+}
+
+RigResult calibrate_rig_in_board_units(const RigObservations& rig, const RigOptions& options) {
+  const auto start = Clock::now();
+  RigResult result;
+  const size_t num_cameras = rig.cameras.size();
+  const size_t num_frames = rig.frame_names.size();
+  result.cameras.resize(num_cameras);
+  result.frames.resize(num_frames);
+  for (size_t f = 0; f < num_frames; ++f) result.frames[f].name = rig.frame_names[f];
+  for (size_t c = 0; c < num_cameras; ++c) result.cameras[c].name = rig.cameras[c].name;
+
+  // --- Input ---
+  if (num_cameras == 0) return fail(std::move(result), Status::kInvalidInput, "the rig has no camera", start);
+  if (options.cameras.size() != 1 && options.cameras.size() != num_cameras) {
+    return fail(std::move(result), Status::kInvalidInput,
+                "RigOptions::cameras has " + std::to_string(options.cameras.size()) +
+                    " entries for " + std::to_string(num_cameras) + " cameras (give 1 or one each)",
+                start);
+  }
+  std::set<std::string> names;
+  for (size_t c = 0; c < num_cameras; ++c) {
+    const RigCameraObservations& camera = rig.cameras[c];
+    if (!names.insert(camera.name).second) {
+      return fail(std::move(result), Status::kInvalidInput,
+                  "camera '" + camera.name + "' is given twice", start);
+    }
+    if (camera.frames.size() != camera.views.size()) {
+      return fail(std::move(result), Status::kInvalidInput,
+                  "camera " + camera.name + " has " + std::to_string(camera.views.size()) +
+                      " views but " + std::to_string(camera.frames.size()) + " frame indices",
+                  start);
+    }
+    std::vector<int> seen(num_frames, -1);
+    for (size_t k = 0; k < camera.frames.size(); ++k) {
+      const int f = camera.frames[k];
+      if (f < 0 || static_cast<size_t>(f) >= num_frames) {
+        return fail(std::move(result), Status::kInvalidInput,
+                    "camera " + camera.name + ": view " + std::to_string(k) + " has frame " +
+                        std::to_string(f) + ", outside the " + std::to_string(num_frames) +
+                        " frames",
+                    start);
+      }
+      if (seen[static_cast<size_t>(f)] >= 0) {
+        return fail(std::move(result), Status::kInvalidInput,
+                    "camera " + camera.name + " has two views of frame " + rig.frame_names[static_cast<size_t>(f)] +
+                        " (views " + std::to_string(seen[static_cast<size_t>(f)]) + " and " +
+                        std::to_string(k) + ")",
+                    start);
+      }
+      seen[static_cast<size_t>(f)] = static_cast<int>(k);
+    }
+  }
+  const CalibrationOptions& solver = options.cameras[0];
+
+  // --- Each camera alone ---
+  std::vector<CameraState> cameras(num_cameras);
+  for (size_t c = 0; c < num_cameras; ++c) {
+    CalibrationOptions camera_options = options.cameras[options.cameras.size() == 1 ? 0 : c];
+    if (options.fix_intrinsics) {
+      if (!camera_options.initial_guess) {
+        return fail(std::move(result), Status::kInvalidInput,
+                    "fix_intrinsics needs an initial guess of every camera; camera " +
+                        rig.cameras[c].name + " has none",
+                    start);
+      }
+      camera_options.fix_focal_length = camera_options.fix_principal_point = true;
+      camera_options.fix_aspect_ratio = camera_options.estimate_skew = false;
+      camera_options.coefficients = std::vector<std::string>{};
+    }
+    CameraState& state = cameras[c];
+    state.alone = calibrate(rig.cameras[c].views, camera_options);
+    RigCameraResult& out = result.cameras[c];
+    out.calibration = state.alone;
+    for (const std::string& w : state.alone.warnings) {
+      result.warnings.push_back("camera " + rig.cameras[c].name + ": " + w);
+    }
+    if (!state.alone.ok()) {
+      return fail(std::move(result), state.alone.status,
+                  "camera " + rig.cameras[c].name + ": " + state.alone.message, start);
+    }
+    state.model = state.alone.camera.model();
+    state.params = state.alone.camera.params();
+    const int n = state.alone.camera.num_params();
+    std::vector<int> coefficients;
+    for (int i = kNumCommonParams; i < n; ++i) {
+      if (state.alone.estimated[static_cast<size_t>(i)]) coefficients.push_back(i);
+    }
+    std::array<bool, kMaxCameraParams> estimated{};
+    state.basis = detail::free_parameter_basis(camera_options, n, coefficients,
+                                               state.params[kFx] / state.params[kFy], &estimated);
+    const std::vector<View>& views = rig.cameras[c].views;
+    state.inlier.resize(views.size());
+    for (size_t k = 0; k < views.size(); ++k) {
+      state.inlier[k].assign(views[k].board_points.size(), 1);
+      for (int i : state.alone.views[k].outlier_indices) state.inlier[k][static_cast<size_t>(i)] = 0;
+    }
+  }
+
+  // --- The frames each camera saw (with a view calibrate() used) ---
+  std::vector<std::vector<Observation>> frame_observations(num_frames);
+  for (size_t c = 0; c < num_cameras; ++c) {
+    for (size_t k = 0; k < rig.cameras[c].views.size(); ++k) {
+      if (!cameras[c].alone.views[k].used) continue;
+      frame_observations[static_cast<size_t>(rig.cameras[c].frames[k])].push_back(
+          {static_cast<int>(c), rig.cameras[c].frames[k], static_cast<int>(k)});
+    }
+  }
+  // Lookup: view of camera c in frame f (-1: none used).
+  std::vector<std::vector<int>> view_of(num_cameras, std::vector<int>(num_frames, -1));
+  for (const auto& list : frame_observations) {
+    for (const Observation& o : list) view_of[static_cast<size_t>(o.camera)][static_cast<size_t>(o.frame)] = o.view;
+  }
+
+  // --- Camera poses: breadth-first from the reference over shared frames ---
+  std::vector<char> placed(num_cameras, 0);
+  placed[0] = 1;
+  std::deque<size_t> queue = {0};
+  while (!queue.empty()) {
+    const size_t p = queue.front();
+    queue.pop_front();
+    for (size_t c = 0; c < num_cameras; ++c) {
+      if (placed[c]) continue;
+      // Every frame camera c shares with a placed camera: T_c_ref = T_c_board T_p_board^-1 T_p_ref.
+      std::vector<SE3> samples;
+      bool shares_with_p = false;
+      for (size_t f = 0; f < num_frames; ++f) {
+        const int vc = view_of[c][f];
+        if (vc < 0) continue;
+        for (size_t q = 0; q < num_cameras; ++q) {
+          const int vq = view_of[q][f];
+          if (!placed[q] || vq < 0) continue;
+          if (q == p) shares_with_p = true;
+          samples.push_back(cameras[c].alone.views[static_cast<size_t>(vc)].T_cam_board *
+                            cameras[q].alone.views[static_cast<size_t>(vq)].T_cam_board.inverse() *
+                            cameras[q].T_cam_ref);
+        }
+      }
+      if (!shares_with_p) continue;
+      cameras[c].T_cam_ref = robust_average(samples);
+      placed[c] = 1;
+      queue.push_back(c);
+    }
+  }
+  std::vector<std::string> cut_off, connected;
+  for (size_t c = 0; c < num_cameras; ++c) {
+    (placed[c] ? connected : cut_off).push_back(rig.cameras[c].name);
+  }
+  if (!cut_off.empty()) {
+    return fail(std::move(result), Status::kDisconnectedCameras,
+                std::string(cut_off.size() == 1 ? "camera " : "cameras ") + join(cut_off) +
+                    (cut_off.size() == 1 ? " shares" : " share") +
+                    " no used frame, directly or through other cameras, with " + join(connected) +
+                    ": the cameras are not connected through mutual observations; take frames "
+                    "in which both see the whole board",
+                start);
+  }
+
+  // --- Frame poses from the first camera that saw each ---
+  std::vector<SE3> T_ref_board(num_frames);
+  std::vector<double> frame_blocks(7 * num_frames, 0.0);
+  for (size_t f = 0; f < num_frames; ++f) {
+    if (frame_observations[f].empty()) continue;
+    const Observation& o = frame_observations[f].front();
+    const CameraState& camera = cameras[static_cast<size_t>(o.camera)];
+    T_ref_board[f] = camera.T_cam_ref.inverse() * camera.alone.views[static_cast<size_t>(o.view)].T_cam_board;
+  }
+
+  // --- The joint problem ---
+  int size = 0;
+  for (CameraState& camera : cameras) {
+    camera.offset = size;
+    size += static_cast<int>(camera.basis.cols());
+  }
+  for (size_t c = 1; c < num_cameras; ++c) {
+    cameras[c].pose_offset = size;
+    size += 6;
+  }
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  SE3Manifold se3_manifold;
+  std::vector<std::unique_ptr<LinearSubspaceManifold>> subspaces(num_cameras);
+  std::vector<CameraParams> camera_blocks(num_cameras);
+  std::vector<std::array<double, 7>> pose_blocks(num_cameras);
+  std::deque<ViewReprojectionCost> reference_costs;
+  std::deque<RigViewCost> rig_costs;
+  struct Block {
+    Observation o;
+    std::vector<double>* sqrt_weights;
+  };
+  std::vector<Block> blocks;
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (size_t c = 0; c < num_cameras; ++c) {
+    camera_blocks[c] = cameras[c].params;
+    cameras[c].T_cam_ref.to_parameters(pose_blocks[c].data());
+  }
+  for (size_t f = 0; f < num_frames; ++f) {
+    if (frame_observations[f].empty()) continue;
+    double* frame_block = &frame_blocks[7 * f];
+    T_ref_board[f].to_parameters(frame_block);
+    for (const Observation& o : frame_observations[f]) {
+      const size_t c = static_cast<size_t>(o.camera);
+      const View& view = rig.cameras[c].views[static_cast<size_t>(o.view)];
+      std::vector<double>* weights = nullptr;
+      if (c == 0) {
+        reference_costs.emplace_back(cameras[c].model, view.board_points, view.image_points);
+        problem.AddResidualBlock(&reference_costs.back(), nullptr, camera_blocks[c].data(),
+                                 frame_block);
+        weights = &reference_costs.back().sqrt_weights();
+      } else {
+        rig_costs.emplace_back(cameras[c].model, view.board_points, view.image_points);
+        problem.AddResidualBlock(&rig_costs.back(), nullptr, camera_blocks[c].data(),
+                                 pose_blocks[c].data(), frame_block);
+        weights = &rig_costs.back().sqrt_weights();
+      }
+      const std::vector<char>& inlier = cameras[c].inlier[static_cast<size_t>(o.view)];
+      for (size_t i = 0; i < inlier.size(); ++i) (*weights)[i] = inlier[i] ? 1.0 : 0.0;
+      blocks.push_back({o, weights});
+    }
+    problem.SetManifold(frame_block, &se3_manifold);
+    ordering->AddElementToGroup(frame_block, 0);
+  }
+  for (size_t c = 0; c < num_cameras; ++c) {
+    double* block = camera_blocks[c].data();
+    const int n = static_cast<int>(camera_blocks[c].size());
+    const int k = static_cast<int>(cameras[c].basis.cols());
+    if (k == 0) {
+      problem.SetParameterBlockConstant(block);
+    } else if (k < n) {
+      subspaces[c] = std::make_unique<LinearSubspaceManifold>(cameras[c].basis);
+      problem.SetManifold(block, subspaces[c].get());
+    }
+    ordering->AddElementToGroup(block, 1);
+    if (c > 0) {
+      problem.SetManifold(pose_blocks[c].data(), &se3_manifold);
+      ordering->AddElementToGroup(pose_blocks[c].data(), 1);
+    }
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_ordering = ordering;
+  solver_options.linear_solver_type = ceres::DENSE_SCHUR;  // Reduced system: cameras + poses.
+  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  solver_options.max_num_iterations = solver.max_iterations;
+  solver_options.initial_trust_region_radius = 1e8;
+  solver_options.num_threads = std::max(1, solver.num_threads);
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.function_tolerance = solver.function_tolerance;
+  solver_options.gradient_tolerance = solver.gradient_tolerance;
+  solver_options.parameter_tolerance = solver.parameter_tolerance;
+  const auto read_back = [&] {
+    for (size_t c = 0; c < num_cameras; ++c) {
+      cameras[c].params = camera_blocks[c];
+      if (c > 0) cameras[c].T_cam_ref = SE3::from_parameters(pose_blocks[c].data());
+    }
+    for (size_t f = 0; f < num_frames; ++f) {
+      if (!frame_observations[f].empty()) T_ref_board[f] = SE3::from_parameters(&frame_blocks[7 * f]);
+    }
+  };
+  const auto solve = [&] {
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &problem, &summary);
+    read_back();
+    result.iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
+    result.converged = summary.termination_type == ceres::CONVERGENCE;
+    return summary;
+  };
+  ceres::Solver::Summary summary = solve();
+
+  // --- Outliers, per camera: each camera's own robust sigma, to a fixed point ---
+  std::vector<Eigen::Vector2d> residuals;
+  bool settled = !solver.reject_outliers;
+  for (int round = 0; solver.reject_outliers && round < detail::kMaxRejectionRounds; ++round) {
+    std::vector<std::vector<double>> norms(num_cameras);
+    for (const Block& block : blocks) {
+      const size_t c = static_cast<size_t>(block.o.camera);
+      view_residuals(cameras[c], T_ref_board[static_cast<size_t>(block.o.frame)],
+                     rig.cameras[c].views[static_cast<size_t>(block.o.view)], &residuals);
+      const std::vector<char>& inlier = cameras[c].inlier[static_cast<size_t>(block.o.view)];
+      for (size_t i = 0; i < residuals.size(); ++i) {
+        if (inlier[i]) norms[c].push_back(residuals[i].norm());
+      }
+    }
+    std::vector<double> threshold(num_cameras, 0.0);
+    for (size_t c = 0; c < num_cameras; ++c) {
+      double sigma = detail::kMinRobustSigmaPx;
+      if (!norms[c].empty()) {
+        auto middle = norms[c].begin() + static_cast<std::ptrdiff_t>(norms[c].size() / 2);
+        std::nth_element(norms[c].begin(), middle, norms[c].end());
+        sigma = std::max(sigma, *middle / std::sqrt(2.0 * std::log(2.0)));
+      }
+      threshold[c] = options.cameras[options.cameras.size() == 1 ? 0 : c].outlier_threshold * sigma;
+    }
+    bool changed = false;
+    for (const Block& block : blocks) {
+      const size_t c = static_cast<size_t>(block.o.camera);
+      view_residuals(cameras[c], T_ref_board[static_cast<size_t>(block.o.frame)],
+                     rig.cameras[c].views[static_cast<size_t>(block.o.view)], &residuals);
+      std::vector<char>& inlier = cameras[c].inlier[static_cast<size_t>(block.o.view)];
+      for (size_t i = 0; i < residuals.size(); ++i) {
+        const char in = residuals[i].norm() <= threshold[c] ? 1 : 0;
+        if (in != inlier[i]) changed = true;
+        inlier[i] = in;
+        (*block.sqrt_weights)[i] = in ? 1.0 : 0.0;
+      }
+    }
+    if (!changed) {
+      settled = true;
+      break;
+    }
+    summary = solve();
+  }
+  if (!settled) {
+    result.warnings.push_back("outlier rejection in the joint solve did not settle in " +
+                              std::to_string(detail::kMaxRejectionRounds) + " rounds");
+  }
+
+  // --- Residuals per camera, view and frame ---
+  double ssr = 0.0;
+  std::vector<double> camera_ssr(num_cameras, 0.0), frame_ssr(num_frames, 0.0);
+  std::vector<int> camera_points(num_cameras, 0), frame_points(num_frames, 0);
+  for (size_t c = 0; c < num_cameras; ++c) {
+    CalibrationResult& calibration = result.cameras[c].calibration;
+    calibration.camera = Camera(cameras[c].model, cameras[c].params, calibration.camera.image_width(),
+                                calibration.camera.image_height());
+    calibration.num_points = calibration.num_outliers = 0;
+    double all_ssr = 0.0;
+    int all_points = 0;
+    for (size_t k = 0; k < rig.cameras[c].views.size(); ++k) {
+      ViewResult& vr = calibration.views[k];
+      if (!vr.used) {
+        calibration.num_outliers += vr.num_outliers;
+        continue;
+      }
+      const size_t f = static_cast<size_t>(rig.cameras[c].frames[k]);
+      vr.T_cam_board = cameras[c].T_cam_ref * T_ref_board[f];
+      view_residuals(cameras[c], T_ref_board[f], rig.cameras[c].views[k], &vr.residuals);
+      const std::vector<char>& inlier = cameras[c].inlier[k];
+      double view_sum = 0.0, view_all = 0.0;
+      int inliers = 0;
+      vr.outlier_indices.clear();
+      for (size_t i = 0; i < inlier.size(); ++i) {
+        const double r2 = vr.residuals[i].squaredNorm();
+        view_all += r2;
+        if (inlier[i]) {
+          view_sum += r2;
+          ++inliers;
+        } else {
+          vr.outlier_indices.push_back(static_cast<int>(i));
+        }
+      }
+      vr.num_outliers = static_cast<int>(inlier.size()) - inliers;
+      vr.rms_px = std::sqrt(view_sum / std::max(1, inliers));
+      vr.rms_all_px = std::sqrt(view_all / std::max<size_t>(1, inlier.size()));
+      camera_ssr[c] += view_sum;
+      camera_points[c] += inliers;
+      frame_ssr[f] += view_sum;
+      frame_points[f] += inliers;
+      all_ssr += view_all;
+      all_points += static_cast<int>(inlier.size());
+      calibration.num_outliers += vr.num_outliers;
+    }
+    calibration.num_points = camera_points[c];
+    calibration.rms_px = std::sqrt(camera_ssr[c] / std::max(1, camera_points[c]));
+    calibration.rms_all_px = std::sqrt(all_ssr / std::max(1, all_points));
+    calibration.stages.push_back({"rig", calibration.rms_px});
+    calibration.iterations = result.iterations;
+    calibration.converged = result.converged;
+    calibration.solver_message = summary.message;
+    result.cameras[c].rms_px = calibration.rms_px;
+    result.cameras[c].T_cam_ref = cameras[c].T_cam_ref;
+    ssr += camera_ssr[c];
+    result.num_points += camera_points[c];
+  }
+  int used_frames = 0;
+  for (size_t f = 0; f < num_frames; ++f) {
+    RigFrameResult& frame = result.frames[f];
+    frame.num_cameras = static_cast<int>(frame_observations[f].size());
+    frame.used = frame.num_cameras > 0;
+    if (!frame.used) continue;
+    ++used_frames;
+    frame.T_ref_board = T_ref_board[f];
+    frame.rms_px = std::sqrt(frame_ssr[f] / std::max(1, frame_points[f]));
+  }
+  result.rms_px = std::sqrt(ssr / std::max(1, result.num_points));
+  if (!std::isfinite(result.rms_px)) {
+    return fail(std::move(result), Status::kNoConvergence,
+                "the joint solve diverged (a point left a camera's valid region)", start);
+  }
+  if (!result.converged) {
+    return fail(std::move(result), Status::kNoConvergence,
+                "the joint solve did not converge in " + std::to_string(result.iterations) +
+                    " iterations (" + summary.message + ")",
+                start);
+  }
+
+  // --- Covariance, the frame poses eliminated: sigma^2 S^-1, sigma^2 = SSR / (2N - p) ---
+  result.num_free_parameters = size + 6 * used_frames;
+  const RigSystem system = rig_system(cameras, frame_observations, T_ref_board, rig, size);
+  Eigen::MatrixXd inverse;
+  int weakest = -1;
+  if (!system.ok || !invert(system.S, &inverse, &weakest)) {
+    std::string what = "the data do not determine the rig";
+    for (size_t c = 0; c < num_cameras && weakest >= 0; ++c) {
+      const int k = static_cast<int>(cameras[c].basis.cols());
+      if (weakest >= cameras[c].offset && weakest < cameras[c].offset + k) {
+        what += " (camera " + rig.cameras[c].name + "'s parameters are least determined)";
+      } else if (cameras[c].pose_offset >= 0 && weakest >= cameras[c].pose_offset &&
+                 weakest < cameras[c].pose_offset + 6) {
+        what += " (the pose of camera " + rig.cameras[c].name + " is least determined)";
+      }
+    }
+    return fail(std::move(result), Status::kDegenerateViews,
+                what + ": show the board to the cameras together from more directions", start);
+  }
+  const int dof = 2 * result.num_points - result.num_free_parameters;
+  if (dof <= 0) {
+    result.warnings.push_back("no redundancy (2 x points <= free parameters): standard "
+                              "deviations cannot be estimated and are reported as 0");
+  }
+  const double sigma2 = dof > 0 ? ssr / dof : 0.0;
+  for (size_t c = 0; c < num_cameras; ++c) {
+    CalibrationResult& calibration = result.cameras[c].calibration;
+    const int n = calibration.camera.num_params();
+    const int k = static_cast<int>(cameras[c].basis.cols());
+    calibration.covariance.setZero(n, n);
+    if (k > 0) {
+      calibration.covariance = sigma2 * cameras[c].basis *
+                               inverse.block(cameras[c].offset, cameras[c].offset, k, k) *
+                               cameras[c].basis.transpose();
+    }
+    calibration.std_dev = calibration.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+    calibration.num_free_parameters = result.num_free_parameters;
+    if (cameras[c].pose_offset < 0) continue;
+    // [rho; phi] (left perturbation) to [phi; dt]: dt = rho - [t]_x phi.
+    const Eigen::Matrix<double, 6, 6> C_tangent =
+        sigma2 * inverse.block<6, 6>(cameras[c].pose_offset, cameras[c].pose_offset);
+    Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
+    J.block<3, 3>(0, 3).setIdentity();
+    J.block<3, 3>(3, 0).setIdentity();
+    J.block<3, 3>(3, 3) = -skew(cameras[c].T_cam_ref.translation());
+    RigCameraResult& out = result.cameras[c];
+    out.T_cam_ref_covariance = J * C_tangent * J.transpose();
+    const Vector6d sd = out.T_cam_ref_covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+    out.T_cam_ref_std_dev << sd.head<3>() * (180.0 / M_PI), sd.tail<3>();
+  }
+
+  result.status = Status::kSuccess;
+  result.message = "calibrated " + std::to_string(num_cameras) + " cameras from " +
+                   std::to_string(used_frames) + " frames and " +
+                   std::to_string(result.num_points) + " points, RMS " +
+                   format_number(result.rms_px) + " px per point";
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+}  // namespace
+
+RigResult calibrate_rig(const RigObservations& rig, const RigOptions& options) {
+  const auto start = Clock::now();
+  // A rig of one camera is calibrate(), bit for bit.
+  if (rig.cameras.size() == 1 && !options.fix_intrinsics && options.cameras.size() == 1 &&
+      rig.cameras[0].frames.size() == rig.cameras[0].views.size()) {
+    RigResult result;
+    RigCameraResult camera;
+    camera.name = rig.cameras[0].name;
+    camera.calibration = calibrate(rig.cameras[0].views, options.cameras[0]);
+    camera.rms_px = camera.calibration.rms_px;
+    result.status = camera.calibration.status;
+    result.message = camera.calibration.message;
+    result.warnings = camera.calibration.warnings;
+    result.rms_px = camera.calibration.rms_px;
+    result.num_points = camera.calibration.num_points;
+    result.num_free_parameters = camera.calibration.num_free_parameters;
+    result.iterations = camera.calibration.iterations;
+    result.converged = camera.calibration.converged;
+    result.frames.resize(rig.frame_names.size());
+    for (size_t f = 0; f < rig.frame_names.size(); ++f) result.frames[f].name = rig.frame_names[f];
+    for (size_t k = 0; k < rig.cameras[0].frames.size(); ++k) {
+      const int f = rig.cameras[0].frames[k];
+      const ViewResult& vr = camera.calibration.views[k];
+      if (f < 0 || static_cast<size_t>(f) >= result.frames.size() || !vr.used) continue;
+      result.frames[static_cast<size_t>(f)] = {rig.frame_names[static_cast<size_t>(f)], true,
+                                               vr.T_cam_board, 1, vr.rms_px};
+    }
+    result.cameras.push_back(std::move(camera));
+    result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    return result;
+  }
+  const double unit = board_unit(rig);
+  if (unit == 1.0) return calibrate_rig_in_board_units(rig, options);
+  RigObservations scaled = rig;
+  for (RigCameraObservations& camera : scaled.cameras) {
+    for (View& view : camera.views) {
+      for (Eigen::Vector2d& b : view.board_points) b /= unit;
+    }
+  }
+  RigResult result = calibrate_rig_in_board_units(scaled, options);
+  const auto rescale = [unit](const SE3& T) { return SE3(T.quaternion(), unit * T.translation()); };
+  for (RigCameraResult& camera : result.cameras) {
+    camera.T_cam_ref = rescale(camera.T_cam_ref);
+    camera.T_cam_ref_covariance.block<3, 6>(3, 0) *= unit;
+    camera.T_cam_ref_covariance.block<6, 3>(0, 3) *= unit;
+    camera.T_cam_ref_std_dev.tail<3>() *= unit;
+    for (ViewResult& view : camera.calibration.views) view.T_cam_board = rescale(view.T_cam_board);
+  }
+  for (RigFrameResult& frame : result.frames) frame.T_ref_board = rescale(frame.T_ref_board);
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+}  // namespace camcalib

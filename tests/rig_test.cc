@@ -1,0 +1,327 @@
+// calibrate_rig() on synthetic rigs with truth: exact recovery without noise (stereo, a
+// chain of three cameras of different models and image sizes), the truth within 3
+// standard deviations with noise, the reported standard deviations of T_cam_ref against
+// the spread over repeated noise draws, a rig of one camera is calibrate(), and the
+// failures (cameras not connected, malformed input).
+#include <cmath>
+#include <random>
+
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
+#include "camcalib/rig.h"
+#include "pipeline/cost.h"
+#include "pipeline/rig_cost.h"
+#include "support/synthetic.h"
+#include "support/synthetic_rig.h"
+
+namespace camcalib {
+namespace {
+
+using testing::make_rig;
+using testing::rig_camera;
+using testing::SyntheticRig;
+using testing::SyntheticRigOptions;
+
+// T_cam_ref of a camera centred at `centre` (reference frame), turned by `yaw` degrees.
+SE3 camera_at(const Eigen::Vector3d& centre, double yaw) {
+  return testing::yawed(yaw, centre).inverse();
+}
+
+RigOptions rig_options(const SyntheticRig& rig) {
+  RigOptions options;
+  options.cameras.clear();
+  for (const Camera& camera : rig.cameras) {
+    CalibrationOptions o;
+    o.model = camera.model();
+    o.image_width = camera.image_width();
+    o.image_height = camera.image_height();
+    o.num_threads = 1;
+    if (camera.model() == CameraModel::kKb4) o.coefficients = std::vector<std::string>{"k1", "k2"};
+    options.cameras.push_back(o);
+  }
+  return options;
+}
+
+SyntheticRig stereo(const SyntheticRigOptions& so) {
+  return make_rig({rig_camera(0), rig_camera(1)},
+                  {SE3(), camera_at(Eigen::Vector3d(5.0, 0.1, -0.2), -28.0)}, so);
+}
+
+double pose_error(const SE3& a, const SE3& b) {
+  const SE3 d = a * b.inverse();
+  return std::max(d.log().norm(), (a.translation() - b.translation()).norm());
+}
+
+void expect_exact(const SyntheticRig& rig, const RigResult& result) {
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_EQ(result.cameras.size(), rig.cameras.size());
+  EXPECT_LT(result.rms_px, 1e-6);
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    const Camera& fitted = result.cameras[c].calibration.camera;
+    const CameraParams& truth = rig.cameras[c].params();
+    for (int i = 0; i < fitted.num_params(); ++i) {
+      EXPECT_NEAR(fitted.params()[i], truth[i], 1e-7 * std::max(1.0, std::abs(truth[i])))
+          << "camera " << c << " " << fitted.param_name(i);
+    }
+    EXPECT_LT(pose_error(result.cameras[c].T_cam_ref, rig.T_cam_ref[c]), 1e-8) << "camera " << c;
+  }
+  for (size_t f = 0; f < rig.T_ref_board.size(); ++f) {
+    ASSERT_TRUE(result.frames[f].used);
+    EXPECT_LT(pose_error(result.frames[f].T_ref_board, rig.T_ref_board[f]), 1e-7) << "frame " << f;
+  }
+}
+
+TEST(RigCostTest, JacobiansMatchNumericDifferentiation) {
+  const Camera camera = rig_camera(2);  // kb4: every parameter matters
+  const std::vector<Eigen::Vector2d> board = {{0.0, 0.0}, {1.0, 0.5}, {-0.7, 1.2}};
+  const std::vector<Eigen::Vector2d> image = {{500.0, 500.0}, {530.0, 520.0}, {480.0, 560.0}};
+  const RigViewCost cost(camera.model(), board, image);
+  std::vector<double> params(camera.params().data(), camera.params().data() + camera.num_params());
+  std::array<double, 7> T_cam_ref{}, T_ref_board{};
+  SE3(so3_exp(Eigen::Vector3d(0.1, -0.2, 0.05)), Eigen::Vector3d(-0.4, 0.1, 0.2))
+      .to_parameters(T_cam_ref.data());
+  SE3(so3_exp(Eigen::Vector3d(0.3, 0.2, -0.1)), Eigen::Vector3d(0.2, -0.3, 6.0))
+      .to_parameters(T_ref_board.data());
+  const SE3Manifold se3;
+  const std::vector<const ceres::Manifold*> manifolds = {nullptr, &se3, &se3};
+  ceres::NumericDiffOptions numeric;
+  ceres::GradientChecker checker(&cost, &manifolds, numeric);
+  const double* parameters[] = {params.data(), T_cam_ref.data(), T_ref_board.data()};
+  ceres::GradientChecker::ProbeResults results;
+  EXPECT_TRUE(checker.Probe(parameters, 1e-5, &results)) << results.error_log;
+}
+
+TEST(RigTest, StereoExactRecoveryWithoutNoise) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  const SyntheticRig rig = stereo(so);
+  // Partial overlap: some frames are seen by one camera only.
+  ASSERT_LT(rig.clean.cameras[1].frames.size(), rig.T_ref_board.size());
+  ASSERT_LT(rig.clean.cameras[0].frames.size(), rig.T_ref_board.size());
+  expect_exact(rig, calibrate_rig(rig.clean, rig_options(rig)));
+}
+
+TEST(RigTest, ChainOfDifferentModelsExactRecoveryWithoutNoise) {
+  SyntheticRigOptions so;
+  so.num_frames = 36;
+  so.chain = true;
+  const SyntheticRig rig =
+      make_rig({rig_camera(0), rig_camera(1), rig_camera(2)},
+               {SE3(), camera_at(Eigen::Vector3d(4.0, 0.0, 0.0), -10.0),
+                camera_at(Eigen::Vector3d(9.0, -0.5, -1.0), -25.0)},
+               so);
+  // Camera 2 shares frames with camera 1 only.
+  for (int f : rig.clean.cameras[2].frames) {
+    for (int g : rig.clean.cameras[0].frames) ASSERT_NE(f, g);
+  }
+  ASSERT_GE(rig.clean.cameras[2].frames.size(), 8u);
+  expect_exact(rig, calibrate_rig(rig.clean, rig_options(rig)));
+}
+
+SyntheticRig four_cameras(const SyntheticRigOptions& so) {
+  return make_rig({rig_camera(0), rig_camera(1), rig_camera(0), rig_camera(1)},
+                  {SE3(), camera_at(Eigen::Vector3d(4.0, 0.0, 0.0), -6.0),
+                   camera_at(Eigen::Vector3d(0.0, 4.0, 0.0), 4.0),
+                   camera_at(Eigen::Vector3d(4.0, 4.0, 0.5), -12.0)},
+                  so);
+}
+
+TEST(RigTest, FourCamerasTruthWithinThreeStandardDeviations) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    SyntheticRigOptions so;
+    so.num_frames = 40;
+    so.noise_px = 0.3;
+    so.seed = seed;
+    const SyntheticRig rig = four_cameras(so);
+    const RigResult result = calibrate_rig(rig.noisy, rig_options(rig));
+    ASSERT_TRUE(result.ok()) << result.message;
+    for (size_t c = 1; c < rig.cameras.size(); ++c) {
+      const RigCameraResult& camera = result.cameras[c];
+      // The error as [dphi; dt], as the covariance is.
+      const Eigen::Vector3d dphi =
+          so3_log(camera.T_cam_ref.quaternion() * rig.T_cam_ref[c].quaternion().conjugate());
+      const Eigen::Vector3d dt = camera.T_cam_ref.translation() - rig.T_cam_ref[c].translation();
+      for (int i = 0; i < 3; ++i) {
+        const double sd_phi = std::sqrt(camera.T_cam_ref_covariance(i, i));
+        const double sd_t = std::sqrt(camera.T_cam_ref_covariance(3 + i, 3 + i));
+        ASSERT_GT(sd_phi, 0.0);
+        ASSERT_GT(sd_t, 0.0);
+        EXPECT_NEAR(sd_phi * 180.0 / M_PI, camera.T_cam_ref_std_dev[i], 1e-12);
+        EXPECT_LT(std::abs(dphi[i]) / sd_phi, 3.0) << "seed " << seed << " camera " << c;
+        EXPECT_LT(std::abs(dt[i]) / sd_t, 3.0) << "seed " << seed << " camera " << c;
+      }
+      for (int i = 0; i < camera.calibration.camera.num_params(); ++i) {
+        if (!camera.calibration.estimated[static_cast<size_t>(i)]) continue;
+        const double z = (camera.calibration.camera.params()[i] - rig.cameras[c].params()[i]) /
+                         camera.calibration.std_dev[i];
+        EXPECT_LT(std::abs(z), 4.5) << "seed " << seed << " camera " << c;
+      }
+    }
+  }
+}
+
+// Over repeated noise draws on one geometry, the spread of T_cam_ref's error against the
+// standard deviation calibrate_rig() reports: within 10% pooled over the six components,
+// 20% each (200 draws: the spread itself is known to about 5%).
+TEST(RigTest, ExtrinsicStandardDeviationsMatchMonteCarloSpread) {
+  SyntheticRigOptions so;
+  so.num_frames = 12;
+  so.rows = 6;
+  so.cols = 8;
+  const SyntheticRig rig = stereo(so);
+  const RigOptions options = rig_options(rig);
+  const int draws = 200;
+  std::mt19937_64 rng(777);
+  std::normal_distribution<double> gauss(0.0, 0.4);
+  Vector6d sum = Vector6d::Zero(), sum_sq = Vector6d::Zero(), reported = Vector6d::Zero();
+  for (int draw = 0; draw < draws; ++draw) {
+    RigObservations noisy = rig.clean;
+    for (auto& camera : noisy.cameras) {
+      for (auto& view : camera.views) {
+        for (auto& p : view.image_points) p += Eigen::Vector2d(gauss(rng), gauss(rng));
+      }
+    }
+    const RigResult result = calibrate_rig(noisy, options);
+    ASSERT_TRUE(result.ok()) << result.message;
+    const RigCameraResult& camera = result.cameras[1];
+    Vector6d e;
+    e << so3_log(camera.T_cam_ref.quaternion() * rig.T_cam_ref[1].quaternion().conjugate()),
+        camera.T_cam_ref.translation() - rig.T_cam_ref[1].translation();
+    sum += e;
+    sum_sq += e.cwiseProduct(e);
+    reported += camera.T_cam_ref_covariance.diagonal().cwiseSqrt() / draws;
+  }
+  double pooled = 0.0;
+  for (int i = 0; i < 6; ++i) {
+    const double mean = sum[i] / draws;
+    const double empirical = std::sqrt((sum_sq[i] - draws * mean * mean) / (draws - 1));
+    const double ratio = empirical / reported[i];
+    EXPECT_NEAR(ratio, 1.0, 0.2) << "component " << i << ": empirical " << empirical
+                                  << ", reported " << reported[i];
+    pooled += ratio / 6.0;
+  }
+  EXPECT_NEAR(pooled, 1.0, 0.1);
+}
+
+TEST(RigTest, RigOfOneIsCalibrate) {
+  testing::SyntheticOptions so;
+  so.noise_px = 0.3;
+  const auto scene = testing::make_scene(testing::default_synthetic_camera(), so);
+  RigObservations rig;
+  rig.cameras.push_back({"only", {}, scene.views});
+  for (size_t k = 0; k < scene.views.size(); ++k) {
+    rig.frame_names.push_back(scene.views[k].name);
+    rig.cameras[0].frames.push_back(static_cast<int>(k));
+  }
+  RigOptions options;
+  options.cameras[0].num_threads = 1;
+  const RigResult result = calibrate_rig(rig, options);
+  const CalibrationResult single = calibrate(scene.views, options.cameras[0]);
+  ASSERT_TRUE(result.ok());
+  EXPECT_EQ(result.cameras[0].calibration.camera.params(), single.camera.params());
+  EXPECT_EQ(result.cameras[0].calibration.std_dev, single.std_dev);
+  EXPECT_EQ(result.rms_px, single.rms_px);
+  EXPECT_TRUE(result.cameras[0].T_cam_ref.matrix().isIdentity(0.0));
+}
+
+TEST(RigTest, FixIntrinsicsHoldsTheGuesses) {
+  SyntheticRigOptions so;
+  so.noise_px = 0.2;
+  const SyntheticRig rig = stereo(so);
+  RigOptions options = rig_options(rig);
+  options.fix_intrinsics = true;
+  for (size_t c = 0; c < rig.cameras.size(); ++c) options.cameras[c].initial_guess = rig.cameras[c];
+  const RigResult result = calibrate_rig(rig.noisy, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    EXPECT_EQ(result.cameras[c].calibration.camera.params(), rig.cameras[c].params());
+    EXPECT_EQ(result.cameras[c].calibration.std_dev.norm(), 0.0);
+  }
+  EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 0.01);
+  EXPECT_GT(result.cameras[1].T_cam_ref_std_dev.norm(), 0.0);
+  // Without guesses: an input error naming the camera.
+  options.cameras[1].initial_guess.reset();
+  const RigResult missing = calibrate_rig(rig.noisy, options);
+  EXPECT_EQ(missing.status, Status::kInvalidInput);
+  EXPECT_NE(missing.message.find("cam1"), std::string::npos) << missing.message;
+}
+
+TEST(RigTest, BoardUnitsScaleTheTranslations) {
+  SyntheticRigOptions so;
+  so.square = 0.025;
+  const SyntheticRig rig = make_rig({rig_camera(0), rig_camera(1)},
+                                    {SE3(), camera_at(Eigen::Vector3d(0.1, 0.0, 0.0), -8.0)}, so);
+  const RigResult result = calibrate_rig(rig.clean, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 1e-9);
+}
+
+TEST(RigTest, DisconnectedCameraIsNamed) {
+  SyntheticRigOptions so;
+  so.num_frames = 36;
+  so.chain = true;
+  SyntheticRig rig = make_rig({rig_camera(0), rig_camera(1), rig_camera(2)},
+                              {SE3(), camera_at(Eigen::Vector3d(4.0, 0.0, 0.0), -10.0),
+                               camera_at(Eigen::Vector3d(9.0, -0.5, -1.0), -25.0)},
+                              so);
+  // Camera 1 loses its views of the frames camera 2 sees: camera 2 is cut off.
+  RigCameraObservations& cam1 = rig.clean.cameras[1];
+  RigCameraObservations kept{cam1.name, {}, {}};
+  for (size_t k = 0; k < cam1.frames.size(); ++k) {
+    const auto& two = rig.clean.cameras[2].frames;
+    if (std::find(two.begin(), two.end(), cam1.frames[k]) != two.end()) continue;
+    kept.frames.push_back(cam1.frames[k]);
+    kept.views.push_back(cam1.views[k]);
+  }
+  cam1 = kept;
+  const RigResult result = calibrate_rig(rig.clean, rig_options(rig));
+  EXPECT_EQ(result.status, Status::kDisconnectedCameras);
+  EXPECT_EQ(result.message.rfind("camera cam2 shares no used frame", 0), 0u) << result.message;
+  EXPECT_NE(result.message.find("cam0 and cam1"), std::string::npos) << result.message;
+}
+
+TEST(RigTest, MalformedInput) {
+  SyntheticRigOptions so;
+  const SyntheticRig rig = stereo(so);
+  {
+    RigObservations twice = rig.clean;
+    twice.cameras[1].name = "cam0";
+    const RigResult r = calibrate_rig(twice, rig_options(rig));
+    EXPECT_EQ(r.status, Status::kInvalidInput);
+    EXPECT_EQ(r.message, "camera 'cam0' is given twice");
+  }
+  {
+    RigObservations repeated = rig.clean;
+    repeated.cameras[0].frames[1] = repeated.cameras[0].frames[0];
+    const RigResult r = calibrate_rig(repeated, rig_options(rig));
+    EXPECT_EQ(r.status, Status::kInvalidInput);
+    EXPECT_NE(r.message.find("two views of frame"), std::string::npos) << r.message;
+  }
+  {
+    RigObservations outside = rig.clean;
+    outside.cameras[1].frames[0] = 1000;
+    EXPECT_EQ(calibrate_rig(outside, rig_options(rig)).status, Status::kInvalidInput);
+  }
+  {
+    RigObservations none;
+    EXPECT_EQ(calibrate_rig(none).status, Status::kInvalidInput);
+  }
+  {
+    RigOptions three = rig_options(rig);
+    three.cameras.push_back(three.cameras[0]);
+    EXPECT_EQ(calibrate_rig(rig.clean, three).status, Status::kInvalidInput);
+  }
+  {
+    // One camera's views cannot be calibrated: its failure, naming it.
+    RigObservations few = rig.clean;
+    few.cameras[1].views.resize(1);
+    few.cameras[1].frames.resize(1);
+    const RigResult r = calibrate_rig(few, rig_options(rig));
+    EXPECT_EQ(r.status, Status::kTooFewViews);
+    EXPECT_EQ(r.message.rfind("camera cam1: ", 0), 0u) << r.message;
+  }
+}
+
+}  // namespace
+}  // namespace camcalib
