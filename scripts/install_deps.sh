@@ -28,20 +28,24 @@ if [ "${#missing[@]}" -gt 0 ]; then
   apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# --- OpenCV's sample images (left01.jpg .. left14.jpg; upstream has no left10.jpg) ---
+# --- OpenCV's sample images (left01.jpg .. left14.jpg, right01.jpg .. right14.jpg;
+# upstream has no left10.jpg / right10.jpg) and the stereo sample's list of pairs ---
 # Taken from Debian's opencv-doc package, which is downloaded and unpacked in a temporary
 # directory rather than installed: it is ~100 MB of HTML, and Docker-style images often
 # exclude /usr/share/doc from dpkg, so an installed copy might not even hold the files.
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 samples_dir="$repo_root/third_party/opencv-samples"
 sample_names=(left01 left02 left03 left04 left05 left06 left07 left08 left09
-              left11 left12 left13 left14)
+              left11 left12 left13 left14
+              right01 right02 right03 right04 right05 right06 right07 right08 right09
+              right11 right12 right13 right14)
 
 samples_present() {
   local n
   for n in "${sample_names[@]}"; do
     [ -s "$samples_dir/$n.jpg" ] || return 1
   done
+  [ -s "$samples_dir/stereo_calib.xml" ] || return 1
 }
 
 if ! samples_present; then
@@ -61,7 +65,9 @@ if ! samples_present; then
   dpkg-deb --fsys-tarfile "$deb" |
     tar -x -C "$tmp/root" --wildcards \
       './usr/share/doc/opencv-doc/examples/data/left[0-9][0-9].jpg*' \
-      './usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml*'
+      './usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml*' \
+      './usr/share/doc/opencv-doc/examples/data/right[0-9][0-9].jpg*' \
+      './usr/share/doc/opencv-doc/examples/data/stereo_calib.xml*'
   data="$tmp/root/usr/share/doc/opencv-doc/examples/data"
   mkdir -p "$samples_dir"
   for f in "$data"/*; do

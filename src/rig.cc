@@ -282,7 +282,10 @@ RigResult calibrate_rig_in_board_units(const RigObservations& rig, const RigOpti
   result.cameras.resize(num_cameras);
   result.frames.resize(num_frames);
   for (size_t f = 0; f < num_frames; ++f) result.frames[f].name = rig.frame_names[f];
-  for (size_t c = 0; c < num_cameras; ++c) result.cameras[c].name = rig.cameras[c].name;
+  for (size_t c = 0; c < num_cameras; ++c) {
+    result.cameras[c].name = rig.cameras[c].name;
+    result.cameras[c].frames = rig.cameras[c].frames;
+  }
 
   // --- Input ---
   if (num_cameras == 0) return fail(std::move(result), Status::kInvalidInput, "the rig has no camera", start);
@@ -739,6 +742,7 @@ RigResult calibrate_rig(const RigObservations& rig, const RigOptions& options) {
     RigResult result;
     RigCameraResult camera;
     camera.name = rig.cameras[0].name;
+    camera.frames = rig.cameras[0].frames;
     camera.calibration = calibrate(rig.cameras[0].views, options.cameras[0]);
     camera.rms_px = camera.calibration.rms_px;
     result.status = camera.calibration.status;

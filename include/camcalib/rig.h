@@ -56,6 +56,8 @@ struct RigOptions {
 
 struct RigCameraResult {
   std::string name;
+  /// The frame of each of its views (RigCameraObservations::frames).
+  std::vector<int> frames;
   /// The camera as calibrate() reports one, from the joint solve: parameters, their
   /// standard deviations and covariance (the frame poses and the other cameras' parameters
   /// eliminated), per-view residuals and RMS, views' T_cam_board = T_cam_ref * T_ref_board.

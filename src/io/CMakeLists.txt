@@ -3,6 +3,7 @@
 add_library(camcalib_io
   corner_io.cc
   result_io.cc
+  rig_io.cc
   file_util.cc
   detect.cc
   undistort.cc

@@ -1,0 +1,427 @@
+// calib_app rig: flags -> frames matched by file name -> calibrate_rig() -> the rig file
+// and the summary. Exit codes as for one camera: 2 usage, 3 input, 4 calibration failed.
+#include "rig_command.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "camcalib/io/corner_io.h"
+#include "camcalib/io/detect.h"
+#include "camcalib/io/result_io.h"
+#include "camcalib/io/rig_io.h"
+#include "camcalib/rig.h"
+#include "camcalib/version.h"
+
+namespace camcalib::app {
+
+namespace {
+
+enum ExitCode : int { kExitSuccess = 0, kExitUsage = 2, kExitInput = 3, kExitCalibration = 4 };
+
+void print_error(const std::string& message) { std::cerr << "calib_app: error: " << message << "\n"; }
+
+std::string fmt(const char* f, double v) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, f, v);
+  return buffer;
+}
+
+// NAME=VALUE, or VALUE alone (for every camera) when `allow_all`.
+struct Assignment {
+  std::string name;  // Empty: every camera.
+  std::string value;
+};
+std::optional<Assignment> split_assignment(const std::string& text, bool allow_all) {
+  const size_t eq = text.find('=');
+  if (eq == std::string::npos) {
+    if (!allow_all) return std::nullopt;
+    return Assignment{"", text};
+  }
+  if (eq == 0 || eq + 1 == text.size()) return std::nullopt;
+  return Assignment{text.substr(0, eq), text.substr(eq + 1)};
+}
+
+bool parse_size(const std::string& text, int* w, int* h) {
+  int a = 0, b = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X') ||
+      a <= 0 || b <= 0) {
+    return false;
+  }
+  *w = a;
+  *h = b;
+  return true;
+}
+
+struct RigAppOptions {
+  std::vector<std::string> corners, images, models, sizes, guesses;
+  std::string pattern, match = "name", output, format, distortion;
+  double square = 1.0;
+  bool fix_intrinsics = false, keep_outliers = false, quiet = false, verbose = false;
+  int threads = 0;
+};
+
+struct CameraInput {
+  std::string name, dir;
+  std::vector<View> views;
+  std::vector<std::string> files;
+  int rows = 0, cols = 0;
+  int image_width = 0, image_height = 0;
+};
+
+}  // namespace
+
+int run_rig(int argc, char** argv) {
+  CLI::App app{"Calibrates a rig of cameras (stereo or more, partial overlap): every camera's\n"
+               "intrinsics and each camera's pose relative to the first (the reference).",
+               "calib_app rig"};
+  RigAppOptions o;
+  app.add_option("--corners", o.corners, "NAME=DIR: a camera's corner files (reference first)");
+  app.add_option("--images", o.images, "NAME=DIR: a camera's images (reference first)");
+  app.add_option("--pattern", o.pattern, "COLSxROWS inner corners, with --images");
+  app.add_option("--square", o.square, "Side of a board square (the unit of the translations)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--model", o.models, "[NAME=]MODEL: lens model per camera, or one for all");
+  app.add_option("--image-size", o.sizes, "[NAME=]WxH: image size per camera, or one for all");
+  app.add_option("--distortion", o.distortion, "Coefficients to estimate, comma-separated (all cameras)");
+  app.add_option("--match", o.match, "How views are matched into frames: name (default) or order")
+      ->check(CLI::IsMember({"name", "order"}));
+  app.add_option("--output,-o", o.output, "The rig file (.json, .yaml: OpenCV stereo)");
+  app.add_option("--format", o.format, "json, kalibr, opencv (two cameras), ros (two cameras)")
+      ->check(CLI::IsMember({"json", "kalibr", "opencv", "ros"}));
+  app.add_flag("--fix-intrinsics", o.fix_intrinsics,
+               "Hold every camera at its --initial-guess; estimate the poses only");
+  app.add_option("--initial-guess", o.guesses, "NAME=FILE: a camera's calibration to start from");
+  app.add_flag("--keep-outliers", o.keep_outliers, "Do not reject outliers");
+  app.add_option("--threads", o.threads, "Threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_flag("--quiet,-q", o.quiet, "Only errors");
+  app.add_flag("--verbose,-v", o.verbose, "Every frame in the summary");
+  app.footer("Exit codes: 0 success, 2 usage error, 3 input error (a file unreadable or\n"
+             "malformed, views that cannot be matched into frames, different boards), 4\n"
+             "calibration failed (a camera cannot be calibrated, cameras not connected by\n"
+             "shared frames).\n");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    print_error(e.what());
+    std::cerr << "Run 'calib_app rig --help' for the options.\n";
+    return kExitUsage;
+  }
+
+  // --- Cameras, in order ---
+  if (o.corners.empty() == o.images.empty()) {
+    print_error(o.corners.empty() ? "no cameras: give --corners NAME=DIR (or --images NAME=DIR) per camera"
+                                  : "--corners and --images are two sources of the views: give one");
+    return kExitUsage;
+  }
+  const bool from_images = !o.images.empty();
+  if (from_images && o.pattern.empty()) {
+    print_error("--images needs the chessboard's inner corners: give --pattern COLSxROWS");
+    return kExitUsage;
+  }
+  int pattern_cols = 0, pattern_rows = 0;
+  if (from_images && !parse_size(o.pattern, &pattern_cols, &pattern_rows)) {
+    print_error("--pattern " + o.pattern + ": expected COLSxROWS, e.g. 9x6");
+    return kExitUsage;
+  }
+  std::vector<CameraInput> cameras;
+  std::map<std::string, size_t> index;
+  for (const std::string& text : from_images ? o.images : o.corners) {
+    const std::optional<Assignment> a = split_assignment(text, false);
+    if (!a) {
+      print_error(std::string(from_images ? "--images " : "--corners ") + text + ": expected NAME=DIR");
+      return kExitUsage;
+    }
+    if (index.count(a->name)) {
+      print_error("camera " + a->name + " is listed twice (" + cameras[index[a->name]].dir + " and " +
+                  a->value + ")");
+      return kExitUsage;
+    }
+    index[a->name] = cameras.size();
+    CameraInput camera;
+    camera.name = a->name;
+    camera.dir = a->value;
+    cameras.push_back(camera);
+  }
+  // Per-camera values: NAME=VALUE for one camera, VALUE for all.
+  const auto assign = [&](const std::vector<std::string>& items, const char* flag,
+                          std::vector<std::string>* out) -> bool {
+    out->assign(cameras.size(), "");
+    for (const std::string& text : items) {
+      const std::optional<Assignment> a = split_assignment(text, true);
+      if (!a) {
+        print_error(std::string(flag) + " " + text + ": expected NAME=VALUE or VALUE");
+        return false;
+      }
+      if (a->name.empty()) {
+        for (std::string& v : *out) if (v.empty()) v = a->value;
+      } else if (!index.count(a->name)) {
+        print_error(std::string(flag) + " " + text + ": no camera is named " + a->name);
+        return false;
+      } else {
+        (*out)[index[a->name]] = a->value;
+      }
+    }
+    return true;
+  };
+  std::vector<std::string> models, sizes, guesses;
+  if (!assign(o.models, "--model", &models) || !assign(o.sizes, "--image-size", &sizes) ||
+      !assign(o.guesses, "--initial-guess", &guesses)) {
+    return kExitUsage;
+  }
+  RigOptions rig_options;
+  rig_options.cameras.assign(cameras.size(), CalibrationOptions{});
+  rig_options.fix_intrinsics = o.fix_intrinsics;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    CalibrationOptions& co = rig_options.cameras[c];
+    co.reject_outliers = !o.keep_outliers;
+    co.num_threads = o.threads;
+    if (!models[c].empty()) {
+      const std::optional<CameraModel> model = model_from_name(models[c]);
+      if (!model) {
+        print_error("--model " + models[c] + ": not a lens model; the models are " + model_names());
+        return kExitUsage;
+      }
+      co.model = *model;
+    }
+    if (!o.distortion.empty()) {
+      std::vector<std::string> names;
+      if (o.distortion != "none") {
+        size_t start = 0;
+        while (start <= o.distortion.size()) {
+          const size_t comma = o.distortion.find(',', start);
+          names.push_back(o.distortion.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+          if (comma == std::string::npos) break;
+          start = comma + 1;
+        }
+      }
+      co.coefficients = names;
+    }
+    if (!sizes[c].empty() && !parse_size(sizes[c], &cameras[c].image_width, &cameras[c].image_height)) {
+      print_error("--image-size " + sizes[c] + ": expected WxH, e.g. 1280x720");
+      return kExitUsage;
+    }
+  }
+  if (o.fix_intrinsics) {
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      if (guesses[c].empty()) {
+        print_error("--fix-intrinsics holds every camera at its guess: give --initial-guess " +
+                    cameras[c].name + "=FILE");
+        return kExitUsage;
+      }
+    }
+  }
+  ResultFormat format = ResultFormat::kJson;
+  if (!o.output.empty()) {
+    if (!o.format.empty()) {
+      format = *parse_result_format(o.format);
+    } else if (const std::optional<ResultFormat> f = result_format_from_path(o.output)) {
+      format = *f;
+    } else {
+      print_error("--output " + o.output + ": cannot tell the format from the extension; use .json, "
+                  ".yaml, or --format json|kalibr|opencv|ros");
+      return kExitUsage;
+    }
+    if ((format == ResultFormat::kOpenCv || format == ResultFormat::kRos) && cameras.size() != 2) {
+      print_error(std::string("--format ") + result_format_name(format) + " holds a stereo pair; the rig has " +
+                  std::to_string(cameras.size()) + " cameras: use --format json or kalibr");
+      return kExitUsage;
+    }
+  }
+
+  // --- Guesses ---
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    if (guesses[c].empty()) continue;
+    const CalibrationFile guess = read_calibration(guesses[c]);
+    if (!guess.ok()) {
+      print_error(guess.error->to_string());
+      return kExitInput;
+    }
+    CalibrationOptions& co = rig_options.cameras[c];
+    if (!models[c].empty() && guess.camera.model() != co.model) {
+      print_error(guesses[c] + ": the guess is a " + guess.camera.model_name() + " camera, but --model is " +
+                  model_info(co.model).name);
+      return kExitUsage;
+    }
+    co.model = guess.camera.model();
+    co.initial_guess = guess.camera;
+    if (cameras[c].image_width == 0) {
+      cameras[c].image_width = guess.camera.image_width();
+      cameras[c].image_height = guess.camera.image_height();
+    }
+  }
+
+  // --- Views per camera ---
+  std::vector<IoError> errors;
+  for (CameraInput& camera : cameras) {
+    if (!from_images) {
+      CornerDirOptions dir_options;
+      dir_options.limits.image_width = camera.image_width;
+      dir_options.limits.image_height = camera.image_height;
+      CornerDirResult dir = read_corner_dir(camera.dir, o.square, dir_options);
+      for (IoError& e : dir.errors) errors.push_back(std::move(e));
+      camera.views = std::move(dir.views);
+      camera.files = std::move(dir.files);
+      camera.rows = dir.rows;
+      camera.cols = dir.cols;
+    } else {
+      DetectOptions detect_options;
+      detect_options.num_threads = o.threads;
+      DetectDirResult found = detect_corners_in_dir(camera.dir, cv::Size(pattern_cols, pattern_rows), o.square, detect_options);
+      for (IoError& e : found.errors) errors.push_back(std::move(e));
+      if (!o.quiet) {
+        for (const IoError& w : found.warnings) std::cerr << "calib_app: warning: " << w.to_string() << "\n";
+      }
+      camera.views = std::move(found.views);
+      camera.files = std::move(found.files);
+      camera.rows = pattern_rows;
+      camera.cols = pattern_cols;
+      if (camera.image_width > 0 && found.image_width > 0 &&
+          (camera.image_width != found.image_width || camera.image_height != found.image_height)) {
+        errors.push_back({camera.dir, 0, "the images are " + std::to_string(found.image_width) + " x " +
+                                             std::to_string(found.image_height) + " pixels but --image-size says " +
+                                             std::to_string(camera.image_width) + " x " +
+                                             std::to_string(camera.image_height)});
+      }
+      if (camera.image_width == 0) {
+        camera.image_width = found.image_width;
+        camera.image_height = found.image_height;
+      }
+    }
+  }
+  if (errors.empty()) {
+    // One board for all: the grid headers agree.
+    for (size_t c = 1; c < cameras.size(); ++c) {
+      if (cameras[c].cols > 0 && cameras[0].cols > 0 &&
+          (cameras[c].cols != cameras[0].cols || cameras[c].rows != cameras[0].rows)) {
+        errors.push_back({cameras[c].files.empty() ? cameras[c].dir : cameras[c].files.front(), 0,
+                          "camera " + cameras[c].name + "'s corner files are of a board of " +
+                              std::to_string(cameras[c].cols) + " x " + std::to_string(cameras[c].rows) +
+                              " inner corners, camera " + cameras[0].name + "'s (" +
+                              (cameras[0].files.empty() ? cameras[0].dir : cameras[0].files.front()) + ") of " +
+                              std::to_string(cameras[0].cols) + " x " + std::to_string(cameras[0].rows) +
+                              ": the cameras must see one board"});
+      }
+    }
+  }
+  FrameMatch match;
+  if (errors.empty()) {
+    std::vector<std::string> names;
+    std::vector<std::vector<std::string>> files;
+    for (const CameraInput& camera : cameras) {
+      names.push_back(camera.name);
+      files.push_back(camera.files);
+    }
+    match = match_frames(names, files, o.match == "order" ? FrameMatching::kOrder : FrameMatching::kName);
+    for (IoError& e : match.errors) errors.push_back(std::move(e));
+  }
+  if (!errors.empty()) {
+    for (const IoError& e : errors) print_error(e.to_string());
+    return kExitInput;
+  }
+  RigObservations rig;
+  rig.frame_names = match.frame_names;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    rig.cameras.push_back({cameras[c].name, match.frames[c], cameras[c].views});
+    rig_options.cameras[c].image_width = cameras[c].image_width;
+    rig_options.cameras[c].image_height = cameras[c].image_height;
+  }
+
+  // --- The solve ---
+  const RigResult result = calibrate_rig(rig, rig_options);
+  if (!o.quiet) {
+    for (const std::string& w : result.warnings) std::cerr << "calib_app: warning: " << w << "\n";
+  }
+  if (!result.ok()) {
+    print_error(std::string("rig calibration failed (") + status_name(result.status) + "): " + result.message);
+    return kExitCalibration;
+  }
+
+  // --- The file ---
+  std::vector<std::string> written;
+  if (!o.output.empty()) {
+    RigFileOptions file_options;
+    BoardInfo board;
+    board.cols = cameras[0].cols;
+    board.rows = cameras[0].rows;
+    board.square = o.square;
+    file_options.board = board;
+    file_options.calibration = rig_options.cameras;
+    const IoStatus status = write_rig_result(o.output, format, result, file_options, &written);
+    if (!status.ok()) {
+      print_error(status.error->to_string());
+      return kExitInput;
+    }
+  }
+  if (o.quiet) return kExitSuccess;
+
+  // --- The summary ---
+  std::ostream& out = std::cout;
+  out << "calib_app " << kVersion << ": " << result.message << "\n";
+  for (size_t c = 0; c < result.cameras.size(); ++c) {
+    const RigCameraResult& rc = result.cameras[c];
+    const CalibrationResult& cr = rc.calibration;
+    out << "\nCamera " << rc.name << (c == 0 ? " (reference)" : "") << ": " << cr.camera.model_name()
+        << ", " << cr.camera.image_width() << " x " << cr.camera.image_height() << " px, "
+        << cr.num_used_views << " views, RMS " << fmt("%.6g", rc.rms_px) << " px";
+    if (cr.num_outliers > 0) out << ", " << cr.num_outliers << " outliers rejected";
+    out << "\n  Parameter          value        std dev\n";
+    for (const int p : model_info(cr.camera.model()).display_order()) {
+      const std::string name = cr.camera.param_name(p);
+      out << "    " << name << std::string(name.size() < 6 ? 6 - name.size() : 1, ' ')
+          << fmt("%16.8g", cr.camera.params()[p])
+          << (cr.estimated[static_cast<size_t>(p)] ? fmt("   %12.4g", cr.std_dev[p]) : std::string("   (held)"))
+          << "\n";
+    }
+    if (c == 0) continue;
+    const Eigen::Vector3d rvec = rc.T_cam_ref.rvec() * (180.0 / M_PI);
+    const Eigen::Vector3d t = rc.T_cam_ref.translation();
+    const Vector6d& sd = rc.T_cam_ref_std_dev;
+    out << "  T_" << rc.name << "_" << result.cameras[0].name << ":\n";
+    out << "    rotation (axis-angle, deg)  " << fmt("%11.6f", rvec.x()) << fmt(" %11.6f", rvec.y())
+        << fmt(" %11.6f", rvec.z()) << "   std dev " << fmt("%.3g", sd[0]) << fmt(" %.3g", sd[1])
+        << fmt(" %.3g", sd[2]) << "\n";
+    out << "    translation (board units)   " << fmt("%11.6g", t.x()) << fmt(" %11.6g", t.y())
+        << fmt(" %11.6g", t.z()) << "   std dev " << fmt("%.3g", sd[3]) << fmt(" %.3g", sd[4])
+        << fmt(" %.3g", sd[5]) << "\n";
+    // The baseline: the distance between the camera centres.
+    const Eigen::Matrix3d C = rc.T_cam_ref_covariance.block<3, 3>(3, 3);
+    const Eigen::Vector3d u = t.normalized();
+    out << "    baseline " << fmt("%.6g", t.norm()) << " +- " << fmt("%.3g", std::sqrt(std::max(0.0, u.dot(C * u))))
+        << " board units, rotation " << fmt("%.4f", rvec.norm()) << " deg\n";
+  }
+  // Frames: the worst by RMS, and (--verbose) every one.
+  std::vector<size_t> order;
+  for (size_t f = 0; f < result.frames.size(); ++f) {
+    if (result.frames[f].used) order.push_back(f);
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return result.frames[a].rms_px > result.frames[b].rms_px; });
+  out << "\nRMS reprojection error: " << fmt("%.6g", result.rms_px) << " px per point (" << result.num_points
+      << " points, " << order.size() << " frames)\n";
+  out << (o.verbose ? "Frames (worst first):\n" : "Worst frames:\n") << "  frame            cameras    rms_px\n";
+  const size_t shown = o.verbose ? order.size() : std::min<size_t>(5, order.size());
+  for (size_t i = 0; i < shown; ++i) {
+    const RigFrameResult& frame = result.frames[order[i]];
+    std::string name = frame.name;
+    if (name.size() < 16) name += std::string(16 - name.size(), ' ');
+    out << "  " << name << " " << fmt("%7.0f", frame.num_cameras) << fmt("  %8.4f", frame.rms_px) << "\n";
+  }
+  out << "\nSolver: " << result.iterations << " iterations, " << (result.converged ? "converged" : "not converged")
+      << ", " << fmt("%.3f", result.seconds) << " s\n";
+  for (const std::string& file : written) out << "Wrote " << file << " (" << result_format_name(format) << ")\n";
+  return kExitSuccess;
+}
+
+}  // namespace camcalib::app
