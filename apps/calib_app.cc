@@ -44,6 +44,7 @@
 #include "camcalib/io/undistort_dir.h"
 #include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
+#include "rig_command.h"
 
 namespace {
 
@@ -601,7 +602,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   app.set_version_flag("--version", std::string(kProgram) + " " + kVersion);
   app.footer(calibrate_footer() +
              "Each sub-command has its own --help: calib_app calibrate --help,\n"
-             "calib_app undistort --help.\n");
+             "calib_app undistort --help, calib_app rig --help (a rig of cameras).\n");
   CalibrateFlags flags;
   add_calibrate_options(&app, options, &flags);
   CLI::App* calibrate_cmd = app.add_subcommand(
@@ -980,6 +981,9 @@ const char* hint_for(Status status) {
     case Status::kNoConvergence:
       return "check the corner files for mismatched points, or estimate less "
              "(--distortion k1,k2)";
+    case Status::kDisconnectedCameras:
+      return "take frames in which the cut-off cameras and a connected one see the board at "
+             "once";
     case Status::kInvalidInput:
       return "check the corner files and the options";
     case Status::kSuccess:
@@ -1214,6 +1218,8 @@ int run_undistort(const UndistortAppOptions& options) {
 }
 
 int run(int argc, char** argv) {
+  // calib_app rig has its own flags and file (rig_command.cc).
+  if (argc > 1 && std::string(argv[1]) == "rig") return camcalib::app::run_rig(argc - 1, argv + 1);
   AppOptions options;
   UndistortAppOptions undistort_options;
   bool undistort = false;

@@ -12,6 +12,7 @@ add_library(camcalib
   distortion_init.cc
   calibrate.cc
   uncertainty.cc
+  rig.cc
   models/double_sphere.cc
   models/eucm.cc
   models/kb4.cc
@@ -24,6 +25,7 @@ add_library(camcalib
   pipeline/initialise.cc
   pipeline/outliers.cc
   pipeline/problem.cc
+  pipeline/rig_cost.cc
   pipeline/views.cc
 )
 add_library(camcalib::camcalib ALIAS camcalib)
