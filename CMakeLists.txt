@@ -41,6 +41,10 @@ add_subdirectory(src)
 if(CAMCALIB_BUILD_IO)
   find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
   find_package(nlohmann_json 3 REQUIRED)
+  # libjpeg and libpng, to decode JPEG and PNG images with error handlers of our own
+  # (src/io/image_read.cc).
+  find_package(JPEG REQUIRED)
+  find_package(PNG REQUIRED)
   add_subdirectory(src/io)
 endif()
 if(CAMCALIB_BUILD_APPS AND CAMCALIB_BUILD_IO)

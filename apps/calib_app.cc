@@ -117,6 +117,7 @@ struct AppOptions {
   bool from_images() const { return !images.empty(); }
   cv::Size pattern;  // (cols, rows) inner corners, with --images.
   ChessboardDetector detector = ChessboardDetector::kAuto;
+  std::uint64_t max_pixels = 100'000'000;  // --max-pixels.
   std::string save_corners_dir;
   std::string report_dir;
   double square = 1.0;
@@ -319,6 +320,13 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
                    ? std::string()
                    : "'" + text + "' is not auto, sb or classic";
       });
+  app->add_option("--max-pixels", options->max_pixels,
+                  "With --images: skip (with a warning) images of more pixels than this "
+                  "(width x height), refused from the file's header before they are decoded")
+      ->type_name("PIXELS")
+      ->capture_default_str()
+      ->group(input)
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1'000'000'000'000}));
   app->add_option("--save-corners", options->save_corners_dir,
                   "With --images: write one grid corner file per image with a board into DIR "
                   "(created), for --corners")
@@ -670,7 +678,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
     return usage_error("--corners and --images are two sources of the views: give one");
   }
   if (!options->from_images()) {
-    for (const char* flag : {"--pattern", "--detector", "--save-corners"}) {
+    for (const char* flag : {"--pattern", "--detector", "--save-corners", "--max-pixels"}) {
       if (given(flag)) return usage_error(std::string(flag) + " goes with --images DIR");
     }
   } else if (flags.pattern.empty()) {
@@ -912,6 +920,7 @@ InputViews load_image_views(const AppOptions& options) {
   DetectOptions detect_options;
   detect_options.detector = options.detector;
   detect_options.num_threads = options.threads;
+  detect_options.max_pixels = options.max_pixels;
   ProgressDisplay progress("detect", !options.quiet);
   detect_options.progress = [&](const DetectProgress& p) {
     progress.update(p, p.found ? "board found" : "no board");

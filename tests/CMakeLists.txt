@@ -63,6 +63,11 @@ if(CAMCALIB_BUILD_IO)
                       LIBS camcalib::io ${OpenCV_LIBS})
     target_compile_definitions(hostile_input_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
     add_dependencies(hostile_input_test calib_app)
+    # Issue 12's hostile images (pixel bombs, truncated files, FIFOs, ...) on calib_app.
+    camcalib_add_test(hostile_image_test SOURCES hostile_image_test.cc
+                      LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+    target_compile_definitions(hostile_image_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
+    add_dependencies(hostile_image_test calib_app)
   endif()
 endif()
 

@@ -850,12 +850,15 @@ TEST(CalibAppImages, UnreadableAndBoardlessImagesAreNamedAndSkipped) {
                                                 "--output", tmp.file("c.json")},
                                                kImageArgs));
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/broken.jpg: cannot read the image"));
+  EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/broken.jpg: not an image: the content is no PNG"));
   EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/blank.png: no complete chessboard"));
-  EXPECT_THAT(run.out, HasSubstr("in 4 of 6 images"));
-  EXPECT_THAT(run.out, HasSubstr("skipped broken.jpg: cannot read"));
+  // The classic detector's board of left02.jpg fails the check of detections (detect_test).
+  EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/left02.jpg: the classic detector's board "
+                                 "fails the check: corner (row 5, col 0) is"));
+  EXPECT_THAT(run.out, HasSubstr("in 3 of 6 images"));
+  EXPECT_THAT(run.out, HasSubstr("skipped broken.jpg: not an image"));
   EXPECT_THAT(run.out, HasSubstr("skipped blank.png: no complete chessboard"));
-  EXPECT_EQ(Json::parse(read_text(tmp.file("c.json")))["views"].size(), 4u);
+  EXPECT_EQ(Json::parse(read_text(tmp.file("c.json")))["views"].size(), 3u);
 }
 
 // The images give the image size: --format ros and --fix-principal-point need no
@@ -981,11 +984,11 @@ TEST(CalibAppImages, ImageFilesAndAGlobPatternCalibrateAsADirectoryDoes) {
     return j;
   };
   const Json from_dir = calibrate_from({dir}, tmp.file("dir.json"));
-  EXPECT_EQ(from_dir["views"].size(), 9u);
+  EXPECT_EQ(from_dir["views"].size(), 8u);  // The classic board of left02.jpg fails the check.
   EXPECT_EQ(calibrate_from({kImages + "/left0*.jpg"}, tmp.file("glob.json")), from_dir);
   EXPECT_EQ(calibrate_from(files, tmp.file("files.json")), from_dir);
   const Json reordered =
-      calibrate_from({kImages + "/left03.jpg", kImages + "/left01.jpg", kImages + "/left02.jpg"},
+      calibrate_from({kImages + "/left03.jpg", kImages + "/left01.jpg", kImages + "/left04.jpg"},
                      tmp.file("three.json"));
   ASSERT_EQ(reordered["views"].size(), 3u);
   EXPECT_EQ(reordered["views"][0]["name"], "left03.jpg");
@@ -1015,14 +1018,18 @@ TEST(CalibAppImages, NoReadableImageNoBoardOrMixedSizesExitThree) {
   const std::string boardless = tmp.subdir("boardless");
   cv::imwrite(boardless + "/a.png", blank_image());
   cv::imwrite(boardless + "/b.png", blank_image());
+  // Two images of 320 x 240 and one of 640 x 480: the odd one is left01.jpg, skipped
+  // (named in a warning), and the two others hold no board.
   const std::string mixed = tmp.subdir("mixed");
   fs::copy_file(kImages + "/left01.jpg", mixed + "/left01.jpg");
   cv::imwrite(mixed + "/small.png", blank_image(320, 240));
+  cv::imwrite(mixed + "/small2.png", blank_image(320, 240));
   const std::string empty = tmp.subdir("empty");
   const std::pair<std::string, std::string> cases[] = {
       {unreadable, "none of the 2 image files can be read"},
       {boardless, "no image holds a complete chessboard"},
-      {mixed, "all images must come from one camera"},
+      {mixed, "warning: " + mixed + "/left01.jpg: the image is 640 x 480 pixels but 2 of the 3 "
+              "readable images are 320 x 240"},
       {empty, "no image files"},
   };
   for (const auto& [dir, message] : cases) {

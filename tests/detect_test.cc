@@ -88,6 +88,9 @@ cv::Mat read_gray(const std::string& stem) {
 DetectOptions classic_options() {
   DetectOptions options;
   options.detector = ChessboardDetector::kClassic;
+  // The classic detection of left02 fails check_detection() (see
+  // ChecksRejectTheBadClassicBoardOfLeft02): these tests are of the detector's output.
+  options.verify = false;
   return options;
 }
 
@@ -236,32 +239,86 @@ TEST(detect, UnreadableAndBoardlessImagesAreReportedAndSkipped) {
   EXPECT_EQ(found.files[0], dir.file("img2.jpg"));
   ASSERT_EQ(found.warnings.size(), 4u);
   EXPECT_EQ(found.warnings[0].file, dir.file("img3.jpg"));
-  EXPECT_THAT(found.warnings[0].message, HasSubstr("cannot read"));
+  EXPECT_THAT(found.warnings[0].message, HasSubstr("not an image: the content is no PNG, JPEG"));
   EXPECT_EQ(found.warnings[1].file, dir.file("img4.jpg"));
-  EXPECT_THAT(found.warnings[1].message, HasSubstr("cannot read"));
+  EXPECT_THAT(found.warnings[1].message, HasSubstr("the JPEG file is"));
   EXPECT_EQ(found.warnings[2].file, dir.file("img5.png"));
-  EXPECT_THAT(found.warnings[2].message, HasSubstr("cannot read"));
+  EXPECT_THAT(found.warnings[2].message, HasSubstr("the file is empty"));
   EXPECT_EQ(found.warnings[3].file, dir.file("img6.png"));
   EXPECT_THAT(found.warnings[3].message, HasSubstr("no complete chessboard of 9 x 6"));
   ASSERT_EQ(found.notes.size(), 1u);
   EXPECT_THAT(found.notes[0], HasSubstr("notes.md"));
 }
 
-TEST(detect, MismatchedImageSizesAreAnInputError) {
+// The reference size is the one most images share (on a tie, the first image's); an
+// image of another size is skipped with a warning naming it, the others are used.
+TEST(detect, ImagesOfAnotherSizeThanMostAreSkipped) {
   ASSERT_TRUE(samples_present());
   TempDir dir("sizes");
   copy_sample("left01", dir, "a1.jpg");
   cv::Mat small;
-  cv::resize(read_gray("left02"), small, cv::Size(320, 240), 0, 0, cv::INTER_AREA);
-  cv::imwrite(dir.file("a2.png"), small);
-  const DetectDirResult found = detect_corners_in_dir(dir.str(), kPattern, 1.0, classic_options());
-  ASSERT_EQ(found.errors.size(), 1u);
-  EXPECT_FALSE(found.ok());
-  EXPECT_EQ(found.errors[0].file, dir.file("a2.png"));
-  EXPECT_THAT(found.errors[0].message, HasSubstr("320 x 240"));
-  EXPECT_THAT(found.errors[0].message, HasSubstr("a1.jpg is 640 x 480"));
-  EXPECT_TRUE(found.views.empty());
-  EXPECT_TRUE(found.corners.empty());
+  cv::resize(read_gray("left03"), small, cv::Size(320, 240), 0, 0, cv::INTER_AREA);
+  cv::imwrite(dir.file("a0.png"), small);
+  DetectDirResult found = detect_corners_in_dir(dir.str(), kPattern, 1.0, classic_options());
+  // One of each: the first image's size, 320 x 240, is the reference.
+  ASSERT_TRUE(found.ok());
+  EXPECT_EQ(found.image_width, 320);
+  ASSERT_EQ(found.warnings.size(), 1u);
+  EXPECT_EQ(found.warnings[0].file, dir.file("a1.jpg"));
+  copy_sample("left04", dir, "a2.jpg");
+  found = detect_corners_in_dir(dir.str(), kPattern, 1.0, classic_options());
+  ASSERT_TRUE(found.ok());
+  EXPECT_EQ(found.image_width, 640);
+  EXPECT_EQ(found.image_height, 480);
+  EXPECT_EQ(found.num_other_size, 1);
+  ASSERT_EQ(found.warnings.size(), 1u);
+  EXPECT_EQ(found.warnings[0].file, dir.file("a0.png"));
+  EXPECT_EQ(found.warnings[0].message,
+            "the image is 320 x 240 pixels but 2 of the 3 readable images are 640 x 480 (one "
+            "camera at one resolution); skipped");
+  ASSERT_EQ(found.views.size(), 2u);
+  EXPECT_EQ(found.views[0].name, "a1.jpg");
+}
+
+// check_detection(): the classic detector's board in left02.jpg has corners off their
+// neighbours' grid (6 of them were outliers of the calibration); the sector-based
+// detector's passes, as do the classic boards of the other 12 images. A corner moved by
+// a few pixels, or two corners swapped, fail.
+TEST(detect, ChecksRejectTheBadClassicBoardOfLeft02) {
+  ASSERT_TRUE(samples_present());
+  for (const std::string& name : kSampleNames) {
+    DetectedCorners c;
+    ASSERT_TRUE(detect_chessboard(read_gray(name), kPattern, &c, classic_options())) << name;
+    const std::optional<std::string> why = check_detection(c);
+    if (name == "left02") {
+      ASSERT_TRUE(why.has_value());
+      EXPECT_THAT(*why, HasSubstr("corner (row 5, col 0) is"));
+    } else {
+      EXPECT_FALSE(why.has_value()) << name << ": " << *why;
+    }
+    if (name != "left01") continue;
+    DetectedCorners moved = c;
+    moved.pixels[20] += Eigen::Vector2d(4.0, 3.0);
+    ASSERT_TRUE(check_detection(moved).has_value());
+    EXPECT_THAT(*check_detection(moved), HasSubstr("corner (row 2, col 2) is "));
+    DetectedCorners swapped = c;
+    std::swap(swapped.pixels[20], swapped.pixels[21]);
+    ASSERT_TRUE(check_detection(swapped).has_value());
+    EXPECT_THAT(*check_detection(swapped), HasSubstr("not in grid order"));
+  }
+  DetectOptions sb;
+  sb.detector = ChessboardDetector::kSectorBased;
+  DetectedCorners c;
+  ASSERT_TRUE(detect_chessboard(read_gray("left02"), kPattern, &c, sb));
+  EXPECT_FALSE(check_detection(c).has_value());
+}
+
+TEST(detect, AmbiguousPatterns) {
+  EXPECT_FALSE(pattern_is_ambiguous(cv::Size(9, 6)));
+  EXPECT_TRUE(pattern_is_ambiguous(cv::Size(8, 6)));
+  EXPECT_TRUE(pattern_is_ambiguous(cv::Size(9, 7)));
+  EXPECT_TRUE(pattern_is_ambiguous(cv::Size(7, 7)));
+  EXPECT_FALSE(pattern_is_ambiguous(cv::Size(10, 7)));
 }
 
 TEST(detect, DirectoriesWithNothingToUseAreErrors) {

@@ -7,6 +7,7 @@ add_library(camcalib_io
   detect.cc
   undistort.cc
   image_codecs.cc
+  image_read.cc
   report.cc
   undistort_dir.cc
 )
@@ -21,6 +22,6 @@ target_include_directories(camcalib_io PUBLIC
 # the dynamic loader map ~115 more libraries at every start of calib_app (0.2 s).
 target_link_libraries(camcalib_io
   PUBLIC camcalib::camcalib opencv_core opencv_imgproc opencv_calib3d ${CMAKE_DL_LIBS}
-  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> JPEG::JPEG PNG::PNG)
 target_compile_options(camcalib_io PRIVATE ${CAMCALIB_WARNINGS})
 set_target_properties(camcalib_io PROPERTIES EXPORT_NAME io VERSION ${PROJECT_VERSION})

@@ -2,6 +2,8 @@
 #include "camcalib/io/detect.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <optional>
 #include <atomic>
 #include <chrono>
 #include <cctype>
@@ -17,11 +19,13 @@
 #include <thread>
 #include <utility>
 
+#include <Eigen/SVD>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>  // The IMREAD_* flags; the functions via image_codecs.h.
 
 #include "file_util.h"
 #include "image_codecs.h"
+#include "image_read.h"
 #include <opencv2/imgproc.hpp>
 
 namespace camcalib {
@@ -118,9 +122,44 @@ void normalise_orientation(const cv::Mat& gray, DetectedCorners* c) {
   }
 }
 
+// The homography (3 x 3, up to scale) of the DLT fitted to board points -> pixels, with
+// both sides centred and scaled (Hartley's normalisation). False when degenerate.
+bool fit_homography(const std::vector<Eigen::Vector2d>& board, const std::vector<Eigen::Vector2d>& pixels,
+                    Eigen::Matrix3d* H) {
+  const std::size_t n = board.size();
+  if (n < 4) return false;
+  const auto normaliser = [n](const std::vector<Eigen::Vector2d>& p) {
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& q : p) mean += q;
+    mean /= static_cast<double>(n);
+    double spread = 0.0;
+    for (const auto& q : p) spread += (q - mean).norm();
+    spread = spread > 0.0 ? spread / static_cast<double>(n) : 1.0;
+    Eigen::Matrix3d T = Eigen::Matrix3d::Identity();
+    T(0, 0) = T(1, 1) = std::sqrt(2.0) / spread;
+    T.block<2, 1>(0, 2) = -T(0, 0) * mean;
+    return T;
+  };
+  const Eigen::Matrix3d Tb = normaliser(board), Tp = normaliser(pixels);
+  Eigen::MatrixXd A(2 * n, 9);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d X = Tb * board[i].homogeneous();
+    const Eigen::Vector3d u = Tp * pixels[i].homogeneous();
+    A.row(2 * i) << X.transpose(), Eigen::RowVector3d::Zero(), -u.x() * X.transpose();
+    A.row(2 * i + 1) << Eigen::RowVector3d::Zero(), X.transpose(), -u.y() * X.transpose();
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+  const Eigen::VectorXd h = svd.matrixV().col(8);
+  Eigen::Matrix3d Hn;
+  Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
+  *H = Tp.inverse() * Hn * Tb;
+  return H->allFinite();
+}
+
 // What happened to one image of a directory.
 struct ImageOutcome {
-  enum State { kUnreadable, kNoBoard, kFound } state = kUnreadable;
+  enum State { kUnreadable, kNoBoard, kRejected, kFound } state = kUnreadable;
+  std::string error;  // Why it is unreadable, or why the detection was rejected.
   int width = 0;
   int height = 0;
   DetectedCorners corners;
@@ -129,21 +168,31 @@ struct ImageOutcome {
 ImageOutcome process_image(const std::string& path, const std::string& name, cv::Size pattern,
                            const DetectOptions& options) {
   ImageOutcome outcome;
-  cv::Mat gray;
-  try {
-    // Calibration is of the sensor's pixel grid: an EXIF rotation would turn some views
-    // into portrait ones of another size.
-    gray = detail::imread(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION);
-  } catch (const std::exception&) {  // cv::Exception is one; decoders may throw on junk
-    gray.release();
+  // Calibration is of the sensor's pixel grid: an EXIF rotation would turn some views
+  // into portrait ones of another size.
+  detail::ImageReadLimits limits;
+  limits.max_pixels = options.max_pixels;
+  detail::ImageReadResult read = detail::read_image_file(
+      path, cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION, limits);
+  if (!read.ok()) {
+    outcome.error = *read.error;
+    return outcome;
   }
-  if (gray.empty()) return outcome;
+  cv::Mat gray = std::move(read.image);
   outcome.width = gray.cols;
   outcome.height = gray.rows;
   outcome.state = ImageOutcome::kNoBoard;
   if (detect_chessboard(gray, pattern, &outcome.corners, options)) {
     outcome.corners.name = name;
     outcome.state = ImageOutcome::kFound;
+    if (options.verify) {
+      std::optional<std::string> why = check_detection(
+          outcome.corners, options.verify_tolerance_px, options.verify_tolerance_squares);
+      if (why) {
+        outcome.state = ImageOutcome::kRejected;
+        outcome.error = std::move(*why);
+      }
+    }
   }
   return outcome;
 }
@@ -242,6 +291,83 @@ const char* detector_name(ChessboardDetector detector) {
     case ChessboardDetector::kClassic: return "classic";
   }
   return "unknown";
+}
+
+bool pattern_is_ambiguous(cv::Size pattern) { return (pattern.width + pattern.height) % 2 == 0; }
+
+std::optional<std::string> check_detection(const DetectedCorners& c, double tolerance_px,
+                                           double tolerance_squares) {
+  const int rows = c.rows, cols = c.cols;
+  if (rows < 2 || cols < 2 || c.pixels.size() != static_cast<std::size_t>(rows) * cols) {
+    return std::string("the detection does not hold rows x cols corners");
+  }
+  const auto at = [&](int r, int k) -> const Eigen::Vector2d& { return c.pixels[r * cols + k]; };
+  const auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() * b.y() - a.y() * b.x();
+  };
+  for (const Eigen::Vector2d& p : c.pixels) {
+    if (!p.allFinite()) return std::string("a corner is not a finite pixel");
+  }
+  // Grid order: every cell convex and turning as cell (0, 0) does.
+  double sense = 0.0;
+  for (int r = 0; r + 1 < rows; ++r) {
+    for (int k = 0; k + 1 < cols; ++k) {
+      const Eigen::Vector2d q[4] = {at(r, k), at(r, k + 1), at(r + 1, k + 1), at(r + 1, k)};
+      for (int e = 0; e < 4; ++e) {
+        const double turn = cross(q[(e + 1) % 4] - q[e], q[(e + 2) % 4] - q[(e + 1) % 4]);
+        if (sense == 0.0) sense = turn > 0.0 ? 1.0 : -1.0;
+        if (!(turn * sense > 0.0)) {
+          return "the corners are not in grid order: the cell between corners (row " +
+                 std::to_string(r) + ", col " + std::to_string(k) + ") and (row " +
+                 std::to_string(r + 1) + ", col " + std::to_string(k + 1) +
+                 ") is folded or not convex";
+        }
+      }
+    }
+  }
+  // Smoothness: each corner against the homography of its neighbours.
+  double worst_excess = 0.0;
+  std::string worst;
+  std::vector<Eigen::Vector2d> board, pixels;
+  for (int r = 0; r < rows; ++r) {
+    for (int k = 0; k < cols; ++k) {
+      board.clear();
+      pixels.clear();
+      for (int dr = -2; dr <= 2; ++dr) {
+        for (int dk = -2; dk <= 2; ++dk) {
+          const int rr = r + dr, kk = k + dk;
+          if ((dr == 0 && dk == 0) || rr < 0 || rr >= rows || kk < 0 || kk >= cols) continue;
+          board.emplace_back(dk, dr);
+          pixels.push_back(at(rr, kk));
+        }
+      }
+      Eigen::Matrix3d H;
+      if (board.size() < 5 || !fit_homography(board, pixels, &H)) continue;
+      const Eigen::Vector3d predicted = H * Eigen::Vector3d(0.0, 0.0, 1.0);
+      if (!(std::abs(predicted.z()) > 1e-12)) continue;
+      const double distance = (predicted.hnormalized() - at(r, k)).norm();
+      double spacing = 0.0;
+      int neighbours = 0;
+      for (const auto& [dr, dk] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
+        if (r + dr < 0 || r + dr >= rows || k + dk < 0 || k + dk >= cols) continue;
+        spacing += (at(r + dr, k + dk) - at(r, k)).norm();
+        ++neighbours;
+      }
+      spacing /= std::max(1, neighbours);
+      const double tolerance = tolerance_px + tolerance_squares * spacing;
+      if (!(distance <= tolerance) && distance - tolerance > worst_excess) {
+        worst_excess = distance - tolerance;
+        char text[160];
+        std::snprintf(text, sizeof text,
+                      "corner (row %d, col %d) is %.2g px from where its neighbours put it "
+                      "(tolerance %.2g px)",
+                      r, k, distance, tolerance);
+        worst = text;
+      }
+    }
+  }
+  if (!worst.empty()) return worst;
+  return std::nullopt;
 }
 
 View to_view(const DetectedCorners& corners, double square) {
@@ -367,27 +493,49 @@ class DetectRun {
     std::vector<ImageOutcome> outcomes = process_all(paths, names, pattern, options, start_);
 
     // Everything below walks the images in their order, so messages are deterministic.
+    // The reference size is the one most readable images share (on a tie, the first
+    // image's among them), so that one odd image is named, not the good ones.
+    std::map<std::pair<int, int>, int> size_count;
+    for (const ImageOutcome& o : outcomes) {
+      if (o.state != ImageOutcome::kUnreadable) ++size_count[{o.width, o.height}];
+    }
     int readable = 0;
-    std::string first_readable;
+    std::pair<int, int> reference{0, 0};
+    int reference_count = 0;
+    for (const ImageOutcome& o : outcomes) {
+      if (o.state == ImageOutcome::kUnreadable) continue;
+      ++readable;
+      const int count = size_count[{o.width, o.height}];
+      if (count > reference_count) {
+        reference = {o.width, o.height};
+        reference_count = count;
+      }
+    }
+    result.image_width = reference.first;
+    result.image_height = reference.second;
     for (std::size_t i = 0; i < outcomes.size(); ++i) {
       ImageOutcome& o = outcomes[i];
       if (o.state == ImageOutcome::kUnreadable) {
-        result.warnings.push_back(
-            {paths[i], 0, "cannot read the image (not an image, or damaged); skipped"});
+        result.warnings.push_back({paths[i], 0, o.error + "; skipped"});
         continue;
       }
-      ++readable;
-      if (readable == 1) {
-        first_readable = names[i];
-        result.image_width = o.width;
-        result.image_height = o.height;
-      } else if (o.width != result.image_width || o.height != result.image_height) {
-        result.errors.push_back(
+      if (o.width != result.image_width || o.height != result.image_height) {
+        result.warnings.push_back(
             {paths[i], 0,
              "the image is " + std::to_string(o.width) + " x " + std::to_string(o.height) +
-                 " pixels but " + first_readable + " is " + std::to_string(result.image_width) +
-                 " x " + std::to_string(result.image_height) +
-                 ": all images must come from one camera at one resolution"});
+                 " pixels but " + std::to_string(reference_count) + " of the " +
+                 std::to_string(readable) + " readable images are " +
+                 std::to_string(result.image_width) + " x " + std::to_string(result.image_height) +
+                 " (one camera at one resolution); skipped"});
+        ++result.num_other_size;
+        continue;
+      }
+      if (o.state == ImageOutcome::kRejected) {
+        ++result.num_rejected;
+        result.warnings.push_back({paths[i], 0,
+                                   "the " + std::string(detector_name(o.corners.detector)) +
+                                       " detector's board fails the check: " + o.error +
+                                       "; skipped"});
         continue;
       }
       if (o.state == ImageOutcome::kNoBoard) {
@@ -443,9 +591,15 @@ DetectDirResult detect_corners_in_dir(const std::string& dir, cv::Size pattern, 
   }
   for (const fs::directory_iterator end; it != end; it.increment(ec)) {
     if (ec) break;
-    std::error_code status_ec;
-    if (!it->is_regular_file(status_ec)) continue;  // subdirectories, sockets, dangling links
     const std::string name = it->path().filename().string();
+    std::error_code status_ec;
+    if (!it->is_regular_file(status_ec)) {
+      // A directory, FIFO, socket, dangling link or symlink loop named like an image is
+      // read like one, to be skipped with a warning that says what it is (read_image_file
+      // never blocks on a FIFO); other non-files are not images.
+      if (detail::is_image_file_name(name)) names.push_back(name);
+      continue;
+    }
     if (detail::is_image_file_name(name)) {
       names.push_back(name);
     } else {

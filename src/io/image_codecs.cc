@@ -16,11 +16,13 @@ using ImreadFn = cv::Mat (*)(const std::string&, int);
 using ImwriteFn = bool (*)(const std::string&, cv::InputArray, const std::vector<int>&);
 using ImencodeFn = bool (*)(const std::string&, cv::InputArray, std::vector<uchar>&,
                             const std::vector<int>&);
+using ImdecodeFn = cv::Mat (*)(cv::InputArray, int);
 
 struct Codecs {
   ImreadFn imread = nullptr;
   ImwriteFn imwrite = nullptr;
   ImencodeFn imencode = nullptr;
+  ImdecodeFn imdecode = nullptr;
   std::string error;
 };
 
@@ -53,11 +55,13 @@ const Codecs& codecs() {
         handle,
         "_ZN2cv8imencodeERKNSt7__cxx1112basic_stringIcSt11char_traitsIcESaIcEEERKNS_11_"
         "InputArrayERSt6vectorIhSaIhEERKSB_IiSaIiEE"));
-    if (!loaded.imread || !loaded.imwrite || !loaded.imencode) {
-      loaded.error = "OpenCV's image codecs (" + name + ") lack imread/imwrite/imencode";
+    loaded.imdecode = reinterpret_cast<ImdecodeFn>(dlsym(handle, "_ZN2cv8imdecodeERKNS_11_InputArrayEi"));
+    if (!loaded.imread || !loaded.imwrite || !loaded.imencode || !loaded.imdecode) {
+      loaded.error = "OpenCV's image codecs (" + name + ") lack imread/imwrite/imencode/imdecode";
       loaded.imread = nullptr;
       loaded.imwrite = nullptr;
       loaded.imencode = nullptr;
+      loaded.imdecode = nullptr;
     }
     // The handle stays open for the life of the process.
   });
@@ -87,6 +91,16 @@ cv::Mat imread(const std::string& path, int flags) {
   if (c.imread == nullptr) return cv::Mat();
   try {
     return c.imread(path, flags);
+  } catch (const std::exception&) {  // cv::Exception is one; decoders may throw on junk
+    return cv::Mat();
+  }
+}
+
+cv::Mat imdecode(const cv::Mat& bytes, int flags) {
+  const Codecs& c = codecs();
+  if (c.imdecode == nullptr) return cv::Mat();
+  try {
+    return c.imdecode(bytes, flags);
   } catch (const std::exception&) {  // cv::Exception is one; decoders may throw on junk
     return cv::Mat();
   }

@@ -23,6 +23,10 @@ bool image_codecs_available(std::string* error = nullptr);
 
 /// cv::imread; an empty Mat when the file cannot be read or the codecs cannot be loaded.
 cv::Mat imread(const std::string& path, int flags);
+/// cv::imdecode of the encoded file `bytes` (a 1 x N CV_8U row); an empty Mat when they
+/// cannot be decoded or the codecs cannot be loaded. See image_read.h for the checks
+/// to make first.
+cv::Mat imdecode(const cv::Mat& bytes, int flags);
 /// cv::imwrite; false on failure (also when the codecs cannot be loaded).
 bool imwrite(const std::string& path, const cv::Mat& image,
              const std::vector<int>& params = {});

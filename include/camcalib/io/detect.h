@@ -25,7 +25,9 @@
 // Nothing here throws; OpenCV exceptions on bad images are caught and become warnings.
 #pragma once
 
+#include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -72,6 +74,16 @@ struct DetectOptions {
   double subpix_epsilon = 0.001;
   /// Renumber each detection to the canonical orientation described in the file comment.
   bool normalise_orientation = true;
+  /// Images of more pixels are skipped with a warning, refused from their header before
+  /// anything is decoded (a small PNG can declare 20000 x 20000 pixels).
+  std::uint64_t max_pixels = 100'000'000;
+  /// Check every detection of detect_corners_in_dir() with check_detection() and skip,
+  /// with a warning saying why, the views that fail.
+  bool verify = true;
+  /// check_detection()'s tolerance: a corner may be this many pixels plus this fraction
+  /// of the local square size from where its neighbours put it.
+  double verify_tolerance_px = 1.0;
+  double verify_tolerance_squares = 0.1;
   /// Worker threads for detect_corners_in_dir(); 0: one per hardware thread.
   int num_threads = 0;
   /// Called once per image as it finishes, in the order they finish, always on the
@@ -95,6 +107,30 @@ struct DetectedCorners {
   bool origin_fixed = false;
 };
 
+/// True when a chessboard of `pattern` = (cols, rows) inner corners looks the same turned
+/// by 180 degrees in its plane: both counts even or both odd (rows + cols even). Its
+/// detections can number the corners from either end (detect.h's normalisation cannot fix
+/// the origin): harmless for one camera, but two cameras of a rig may then number one
+/// frame's corners differently, so a rig must resolve the turn across its cameras or skip
+/// the frame. A square pattern (rows == cols) is also ambiguous by 90 degrees.
+bool pattern_is_ambiguous(cv::Size pattern);
+
+/// Checks that a detection is a chessboard seen through a smooth lens, in grid order:
+///   - every cell (r, c)-(r, c+1)-(r+1, c+1)-(r+1, c) is a convex quadrilateral turning the
+///     same way as cell (0, 0): the numbering runs along the rows and columns, unfolded;
+///   - every corner lies within `tolerance_px` + `tolerance_squares` x the local square
+///     size (its mean distance to its grid neighbours) of where the homography fitted to
+///     its neighbours in the 5 x 5 window around it (without it) puts it. Any smooth
+///     distortion is locally a homography plus a small curvature, so this accepts
+///     radial, tangential and fisheye distortion alike (190-degree lenses included) and
+///     rejects a corner that is off its neighbours' grid by more than a fraction of a
+///     square (a detector that locked onto the wrong edge, or a mis-numbered grid).
+/// nullopt when the detection passes; else why not, e.g. "corner (row 3, col 5) is 2.4
+/// px from where its neighbours put it (tolerance 1.2 px)".
+std::optional<std::string> check_detection(const DetectedCorners& corners,
+                                           double tolerance_px = 1.0,
+                                           double tolerance_squares = 0.1);
+
 /// The board points (col * square, row * square) and pixels of a detection.
 View to_view(const DetectedCorners& corners, double square = 1.0);
 
@@ -116,18 +152,24 @@ struct DetectDirResult {
   std::vector<DetectedCorners> corners;  ///< Parallel to `views`.
   std::vector<std::string> files;        ///< The path of each view, parallel to `views`.
   /// What makes the directory unusable: it cannot be listed, holds no image, no image
-  /// can be read, the images differ in size, no image holds a board, bad arguments.
+  /// can be read, no image holds a board, bad arguments.
   std::vector<IoError> errors;
-  /// Images that could not be read or hold no complete board; they are skipped.
+  /// Images that are skipped, one warning each: files that cannot be read as images (not
+  /// a regular file, empty, not an image, truncated, damaged, over max_pixels), images of
+  /// another size than the reference, images without a complete board.
   std::vector<IoError> warnings;
   /// Entries that are not images by their extension and were not read.
   std::vector<std::string> notes;
-  int image_width = 0;   ///< Common size of the readable images; 0 when unknown.
+  /// The reference size: the one most readable images share (on a tie, the first such
+  /// image's); images of other sizes are skipped with a warning. 0 when none is readable.
+  int image_width = 0;
   int image_height = 0;
   int num_images = 0;    ///< Image files looked at.
   /// Readable images without a complete board of the pattern (a wrong pattern when most
   /// images are such).
   int num_without_board = 0;
+  int num_other_size = 0;  ///< Readable images of another size than the reference.
+  int num_rejected = 0;    ///< Detections that failed check_detection() (skipped).
   double seconds = 0.0;  ///< Wall time.
 
   bool ok() const { return errors.empty(); }
