@@ -25,3 +25,12 @@ if(TARGET calib_app)
     CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
   add_dependencies(input_bench calib_app)
 endif()
+
+# detect_bench: the chessboard detectors on rendered images with known corners, per
+# resolution: time per image, RMS error and bias of the corners (bench/README.md).
+if(CAMCALIB_BUILD_IO)
+  add_executable(detect_bench detect_bench.cc)
+  target_link_libraries(detect_bench PRIVATE camcalib::io ${OpenCV_LIBS})
+  target_include_directories(detect_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_options(detect_bench PRIVATE ${CAMCALIB_WARNINGS})
+endif()

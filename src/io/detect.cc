@@ -13,6 +13,7 @@
 #include <deque>
 #include <exception>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <system_error>
@@ -399,6 +400,100 @@ std::vector<GridCorner> to_grid_corners(const DetectedCorners& corners) {
   return grid;
 }
 
+namespace {
+
+// The longest image side the auto detector searches at: larger images are reduced by a
+// power of two to at most this, searched, and their corners refined at full resolution.
+constexpr int kMaxSearchSide = 1280;
+
+bool run_classic(const cv::Mat& gray, cv::Size pattern, const DetectOptions& options,
+                 std::vector<cv::Point2f>* points) {
+  points->clear();
+  if (!cv::findChessboardCorners(gray, pattern, *points, kClassicFlags)) return false;
+  const int w = options.subpix_half_window;
+  // cornerSubPix needs the window inside the image; a smaller image keeps the
+  // detector's own (pixel-accurate) corners rather than failing.
+  if (w > 0 && gray.cols >= 2 * w + 5 && gray.rows >= 2 * w + 5) {
+    cv::cornerSubPix(gray, *points, cv::Size(w, w), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                                      options.subpix_max_iterations, options.subpix_epsilon));
+  }
+  return true;
+}
+
+DetectedCorners to_corners(const std::vector<cv::Point2f>& points, cv::Size pattern,
+                           ChessboardDetector used) {
+  DetectedCorners result;
+  result.rows = pattern.height;
+  result.cols = pattern.width;
+  result.detector = used;
+  result.pixels.reserve(points.size());
+  for (const cv::Point2f& p : points) result.pixels.emplace_back(p.x, p.y);
+  return result;
+}
+
+bool all_finite(const std::vector<cv::Point2f>& points, std::size_t expected) {
+  if (points.size() != expected) return false;
+  for (const cv::Point2f& p : points) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) return false;
+  }
+  return true;
+}
+
+// The auto detector (detect.h): the classic detector on the image reduced to at most
+// kMaxSearchSide (a power-of-two factor), the sector-based one where that finds no board
+// or one that fails check_detection(); then, on a reduced image, every corner refined
+// at full resolution by cv::cornerSubPix with a window of 0.4 of the smallest corner
+// spacing (no neighbouring corner inside it).
+bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& options,
+                 std::vector<cv::Point2f>* points, ChessboardDetector* used) {
+  int factor = 1;
+  while (std::max(gray.cols, gray.rows) / factor > kMaxSearchSide) factor *= 2;
+  cv::Mat search = gray;
+  if (factor > 1) {
+    cv::resize(gray, search, cv::Size(gray.cols / factor, gray.rows / factor), 0, 0, cv::INTER_AREA);
+  }
+  const std::size_t expected = static_cast<std::size_t>(pattern.width) * pattern.height;
+  const auto passes = [&](const std::vector<cv::Point2f>& p, ChessboardDetector d) {
+    return all_finite(p, expected) &&
+           !check_detection(to_corners(p, pattern, d), options.verify_tolerance_px,
+                            options.verify_tolerance_squares);
+  };
+  bool found = run_classic(search, pattern, options, points) &&
+               passes(*points, ChessboardDetector::kClassic);
+  *used = ChessboardDetector::kClassic;
+  if (!found) {
+    points->clear();
+    found = cv::findChessboardCornersSB(search, pattern, *points, kSectorBasedFlags) &&
+            all_finite(*points, expected);
+    *used = ChessboardDetector::kSectorBased;
+  }
+  if (!found) return false;
+  if (factor == 1) return true;
+  // Pixel centres are integers: reduced pixel i covers full pixels [i f, (i + 1) f).
+  double spacing = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < pattern.height; ++r) {
+    for (int k = 0; k < pattern.width; ++k) {
+      const cv::Point2f& p = (*points)[r * pattern.width + k];
+      if (k + 1 < pattern.width) spacing = std::min<double>(spacing, cv::norm(p - (*points)[r * pattern.width + k + 1]));
+      if (r + 1 < pattern.height) spacing = std::min<double>(spacing, cv::norm(p - (*points)[(r + 1) * pattern.width + k]));
+    }
+  }
+  for (cv::Point2f& p : *points) {
+    p.x = (p.x + 0.5f) * static_cast<float>(factor) - 0.5f;
+    p.y = (p.y + 0.5f) * static_cast<float>(factor) - 0.5f;
+  }
+  const int half = std::clamp(static_cast<int>(0.4 * spacing * factor), 2, 100);
+  if (gray.cols >= 2 * half + 5 && gray.rows >= 2 * half + 5) {
+    cv::cornerSubPix(gray, *points, cv::Size(half, half), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                                      options.subpix_max_iterations, options.subpix_epsilon));
+  }
+  return true;
+}
+
+}  // namespace
+
 bool detect_chessboard(const cv::Mat& image, cv::Size pattern, DetectedCorners* out,
                        const DetectOptions& options) {
   // OpenCV asserts on patterns below 3 x 3; refuse them here instead.
@@ -410,35 +505,21 @@ bool detect_chessboard(const cv::Mat& image, cv::Size pattern, DetectedCorners* 
 
     std::vector<cv::Point2f> points;
     bool found = false;
-    ChessboardDetector used = ChessboardDetector::kSectorBased;
-    if (options.detector != ChessboardDetector::kClassic) {
-      found = cv::findChessboardCornersSB(gray, pattern, points, kSectorBasedFlags);
+    ChessboardDetector used = options.detector;
+    switch (options.detector) {
+      case ChessboardDetector::kAuto:
+        found = detect_auto(gray, pattern, options, &points, &used);
+        break;
+      case ChessboardDetector::kSectorBased:
+        found = cv::findChessboardCornersSB(gray, pattern, points, kSectorBasedFlags);
+        break;
+      case ChessboardDetector::kClassic:
+        found = run_classic(gray, pattern, options, &points);
+        break;
     }
-    if (!found && options.detector != ChessboardDetector::kSectorBased) {
-      used = ChessboardDetector::kClassic;
-      points.clear();
-      found = cv::findChessboardCorners(gray, pattern, points, kClassicFlags);
-      const int w = options.subpix_half_window;
-      // cornerSubPix needs the window inside the image; a smaller image keeps the
-      // detector's own (pixel-accurate) corners rather than failing.
-      if (found && w > 0 && gray.cols >= 2 * w + 5 && gray.rows >= 2 * w + 5) {
-        cv::cornerSubPix(gray, points, cv::Size(w, w), cv::Size(-1, -1),
-                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
-                                          options.subpix_max_iterations,
-                                          options.subpix_epsilon));
-      }
-    }
-    if (!found || points.size() != expected) return false;
+    if (!found || !all_finite(points, expected)) return false;
 
-    DetectedCorners result;
-    result.rows = pattern.height;
-    result.cols = pattern.width;
-    result.detector = used;
-    result.pixels.reserve(expected);
-    for (const cv::Point2f& p : points) {
-      if (!std::isfinite(p.x) || !std::isfinite(p.y)) return false;
-      result.pixels.emplace_back(p.x, p.y);
-    }
+    DetectedCorners result = to_corners(points, pattern, used);
     if (options.normalise_orientation) normalise_orientation(gray, &result);
     result.name = std::move(out->name);
     *out = std::move(result);
