@@ -38,3 +38,12 @@ add_executable(mc_study mc_study.cc)
 target_link_libraries(mc_study PRIVATE camcalib::camcalib)
 target_include_directories(mc_study PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_options(mc_study PRIVATE ${CAMCALIB_WARNINGS})
+
+# detect_bench: the chessboard detectors on rendered images with known corners, per
+# resolution: time per image, RMS error and bias of the corners (bench/README.md).
+if(CAMCALIB_BUILD_IO)
+  add_executable(detect_bench detect_bench.cc)
+  target_link_libraries(detect_bench PRIVATE camcalib::io ${OpenCV_LIBS})
+  target_include_directories(detect_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_options(detect_bench PRIVATE ${CAMCALIB_WARNINGS})
+endif()

@@ -11,6 +11,7 @@
 
 #include "camcalib/homography.h"
 #include "pipeline/covariance.h"
+#include "pipeline/diagnostics.h"
 #include "pipeline/initialise.h"
 #include "pipeline/outliers.h"
 #include "pipeline/problem.h"
@@ -27,6 +28,7 @@ const char* status_name(Status status) {
     case Status::kCollinearPoints: return "collinear points";
     case Status::kDegenerateViews: return "degenerate views";
     case Status::kNoConvergence: return "no convergence";
+    case Status::kDisconnectedCameras: return "disconnected cameras";
   }
   return "unknown";
 }
@@ -80,6 +82,8 @@ CalibrationResult fail(CalibrationResult result, Status status, std::string mess
     result.std_dev.setZero(result.camera.num_params());
     result.covariance.setZero(result.camera.num_params(), result.camera.num_params());
   }
+  result.camera_frame_covariance.resize(0, 0);
+  result.pixel_noise_px = 0.0;
   for (auto& view : result.views) {
     finite(view.rms_px);
     finite(view.rms_all_px);
@@ -405,6 +409,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   }
   detail::CovarianceResult cov = detail::invert_reduced(*final_system, basis);
   Eigen::MatrixXd cov_basis = basis;
+  std::optional<detail::ReducedSystem> held_system;  // the system cov is of, when held
   // A minimum on the model's first-order null value of a coefficient (ds: xi = 0, see
   // models/model.h): the projection is determined there, that coefficient is not to first
   // order, so J^T J is singular whatever the views. The covariance of the others is then
@@ -421,9 +426,8 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
     for (size_t c = 0; c < kept_columns.size(); ++c) {
       held.col(static_cast<int>(c)) = basis.col(kept_columns[c]);
     }
-    const detail::ReducedSystem held_system =
-        detail::reduced_system(camera, usable, views, held, options.num_threads);
-    const detail::CovarianceResult held_cov = detail::invert_reduced(held_system, held);
+    held_system = detail::reduced_system(camera, usable, views, held, options.num_threads);
+    const detail::CovarianceResult held_cov = detail::invert_reduced(*held_system, held);
     if (held_cov.ok) {
       cov = held_cov;
       cov_basis = held;
@@ -450,11 +454,15 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
                                        "fewer parameters"),
                 start);
   }
+  result.camera_frame_covariance = detail::camera_frame_covariance(
+      held_system && cov_basis.cols() < basis.cols() ? *held_system : *final_system, cov,
+      cov_basis);
   const int dof = 2 * result.num_points - result.num_free_parameters;
   if (dof > 0 && k > 0) {
     const double sigma2 = ssr / dof;
     result.covariance = sigma2 * cov_basis * cov.covariance_tangent * cov_basis.transpose();
     result.std_dev = result.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+    result.pixel_noise_px = std::sqrt(sigma2);
   } else if (k > 0) {
     result.warnings.push_back("no redundancy (2 x points <= free parameters): standard "
                               "deviations cannot be estimated and are reported as 0");
@@ -476,6 +484,9 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   }
 
   if (!redundancy.empty()) result.warnings.push_back(redundancy);
+  // --- What looks wrong (docs/method.md, "Warnings") ---
+  detail::add_diagnostics(views, final_system->S, basis, &result);
+
   result.status = Status::kSuccess;
   result.message = "calibrated from " + std::to_string(result.num_used_views) + " views and " +
                    std::to_string(result.num_points) + " points, RMS " +
@@ -518,6 +529,12 @@ CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOpt
   CalibrationResult result = calibrate_in_board_units(scaled, options);
   for (ViewResult& view : result.views) {
     view.T_cam_board = SE3(view.T_cam_board.quaternion(), unit * view.T_cam_board.translation());
+  }
+  // The mean twist's translation rho scales with the unit too.
+  if (result.camera_frame_covariance.rows() > 6) {
+    const Eigen::Index n = result.camera_frame_covariance.rows() - 6;
+    result.camera_frame_covariance.middleRows(n, 3) *= unit;
+    result.camera_frame_covariance.middleCols(n, 3) *= unit;
   }
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;

@@ -27,9 +27,13 @@ camcalib_add_test(homography_test SOURCES homography_test.cc)
 camcalib_add_test(zhang_test SOURCES zhang_test.cc)
 camcalib_add_test(calibrate_test SOURCES calibrate_test.cc)
 camcalib_add_test(statistics_test SOURCES statistics_test.cc)
+camcalib_add_test(rig_test SOURCES rig_test.cc)
+target_include_directories(rig_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 camcalib_add_test(outliers_test SOURCES outliers_test.cc)
 camcalib_add_test(wide_calibration_test SOURCES wide_calibration_test.cc)
 camcalib_add_test(initialise_test SOURCES initialise_test.cc)
+camcalib_add_test(diagnostics_test SOURCES diagnostics_test.cc)
+target_include_directories(diagnostics_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(initialise_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 # --- OpenCV agreement and everything OpenCV-facing ---
@@ -48,6 +52,9 @@ if(CAMCALIB_BUILD_IO)
   camcalib_add_test(corner_io_test SOURCES corner_io_test.cc LIBS camcalib::io)
   camcalib_add_test(result_io_test SOURCES result_io_test.cc
                     LIBS camcalib::io nlohmann_json::nlohmann_json)
+  # Projection uncertainty against mrcal 2.2 (python3-mrcal) and a Monte Carlo.
+  camcalib_add_test(uncertainty_test SOURCES uncertainty_test.cc
+                    LIBS nlohmann_json::nlohmann_json)
   if(TARGET calib_app)
     camcalib_add_test(calib_app_test SOURCES calib_app_test.cc
                       LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
@@ -63,6 +70,11 @@ if(CAMCALIB_BUILD_IO)
                       LIBS camcalib::io ${OpenCV_LIBS})
     target_compile_definitions(hostile_input_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
     add_dependencies(hostile_input_test calib_app)
+    # Issue 12's hostile images (pixel bombs, truncated files, FIFOs, ...) on calib_app.
+    camcalib_add_test(hostile_image_test SOURCES hostile_image_test.cc
+                      LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+    target_compile_definitions(hostile_image_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
+    add_dependencies(hostile_image_test calib_app)
   endif()
 endif()
 

@@ -93,6 +93,8 @@ enum class Status {
   kCollinearPoints,    ///< Views whose points lie on a line (too few usable views remain).
   kDegenerateViews,    ///< Views all parallel, or intrinsics not determined by the data.
   kNoConvergence,      ///< The refinement did not converge.
+  /// Rig cameras not connected to the reference through shared frames (camcalib/rig.h).
+  kDisconnectedCameras,
 };
 
 /// "success", "invalid input", "too few views", ...
@@ -159,6 +161,14 @@ struct CalibrationResult {
                 kMaxCameraParams>
       covariance;
   int num_free_parameters = 0;  ///< p: estimated camera parameters + 6 per used view.
+  /// The per-axis pixel noise sigma = sqrt(SSR / (2 N - p)) (px) that scales `covariance`
+  /// and projection_uncertainty() (camcalib/uncertainty.h); 0 without redundancy.
+  double pixel_noise_px = 0.0;
+  /// Covariance per unit pixel variance of the camera parameters (first num_params()
+  /// rows, zero for held ones) jointly with the mean twist [rho; phi] of the board poses
+  /// (left perturbation of T_cam_board, rho in board units): (n + 6) x (n + 6), the input
+  /// of projection_uncertainty() ("mean-pcam", docs/method.md). Empty on failure.
+  Eigen::MatrixXd camera_frame_covariance;
 
   std::vector<StageReport> stages;
   int iterations = 0;        ///< Of the final least-squares solve.
