@@ -448,8 +448,8 @@ int main(int argc, char** argv) {
     for (const Solver solver : solvers) {
       std::fprintf(stderr, "%6d views: %s ...", n, solver_name(solver));
       const Measurement m = measure(options, n, solver);
-      std::fprintf(stderr, " %s, RMS %.9f px, %ld MB peak (scene %.2f s)%s%s\n",
-                   seconds_text(m.seconds).c_str(), m.rms_px, m.peak_rss_kb / 1024,
+      std::fprintf(stderr, " %s, %d iterations, RMS %.9f px, %ld MB peak (scene %.2f s)%s%s\n",
+                   seconds_text(m.seconds).c_str(), m.iterations, m.rms_px, m.peak_rss_kb / 1024,
                    m.scene_seconds, m.ok ? "" : " FAILED: ", m.message);
       if (!m.ok) all_ok = false;
       if (m.views != n) {
