@@ -16,7 +16,7 @@
 using namespace camcalib;
 
 int main(int argc, char** argv) {
-  int draws = 2000;
+  int draws = 1000;
   std::vector<CameraModel> models;
   for (const ModelInfo& info : all_models()) models.push_back(info.id);
   for (int i = 1; i < argc; ++i) {

@@ -5,6 +5,7 @@
 // The allocation check replaces the global operator new of this test binary with one
 // that counts, on the calling thread only, while a AllocationCounter is alive.
 #include "camcalib/camera.h"
+#include "camcalib/models/models.h"  // the model structs, for their parameter indices
 
 #include <atomic>
 #include <cmath>

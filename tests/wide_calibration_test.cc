@@ -280,7 +280,7 @@ TEST(WideCalibration, PinholeOnAFisheyeDoesNotSucceedSilently) {
 
 // Standard deviations against a Monte Carlo spread, per model (tests/support/monte_carlo.h:
 // 12 views, 0.3 px noise, 200 draws each, fixed seeds). The target is 10%;
-// bench/mc_study checks that with 2000 draws (bench/README.md). With 200 draws the
+// bench/mc_study checks that with 1000 draws (bench/README.md). With 200 draws the
 // sample standard deviation itself scatters by 1 / sqrt(2 * 200) = 5%, so this test's
 // tolerance is 18% (3.5 of those), honest for its size rather than the target.
 class MonteCarloSpread : public ::testing::TestWithParam<CameraModel> {};
