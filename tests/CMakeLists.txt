@@ -38,6 +38,8 @@ target_include_directories(initialise_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 if(CAMCALIB_BUILD_IO)
   camcalib_add_test(models_opencv_test SOURCES models/models_opencv_test.cc LIBS ${OpenCV_LIBS})
   camcalib_add_test(opencv_agreement_test SOURCES opencv_agreement_test.cc LIBS ${OpenCV_LIBS})
+  # calibrate_rig() against cv::stereoCalibrate on OpenCV's stereo sample (data/left, data/right).
+  camcalib_add_test(rig_opencv_test SOURCES rig_opencv_test.cc LIBS camcalib::io ${OpenCV_LIBS})
   camcalib_add_test(detect_test SOURCES detect_test.cc LIBS camcalib::io ${OpenCV_LIBS})
   # Rendered images with known truth (support/render.h): the renderer, and calibration
   # from detection to parameters for every model.
@@ -60,6 +62,11 @@ if(CAMCALIB_BUILD_IO)
       CAMCALIB_INSTALL_DOCDIR="${CMAKE_INSTALL_DOCDIR}"
       CAMCALIB_INSTALL_FULL_DOCDIR="${CMAKE_INSTALL_FULL_DOCDIR}")
     add_dependencies(calib_app_test calib_app)
+    # calib_app rig: the stereo sample's files, and every bad input.
+    camcalib_add_test(rig_app_test SOURCES rig_app_test.cc
+                      LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+    target_compile_definitions(rig_app_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
+    add_dependencies(rig_app_test calib_app)
     # Issue 5's hostile-input list, run on calib_app; and calibrate() on the same views.
     camcalib_add_test(hostile_input_test SOURCES hostile_input_test.cc
                       LIBS camcalib::io ${OpenCV_LIBS})

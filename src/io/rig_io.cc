@@ -235,9 +235,8 @@ IoStatus json_text(const RigResult& result, const RigFileOptions& options, std::
 }
 
 IoStatus kalibr_text(const RigResult& result, const RigFileOptions& options, std::string* text) {
-  std::string out = "%YAML 1.1\n---\n# Kalibr camchain written by camcalib " + std::string(kVersion) +
-                    ": " + std::to_string(result.cameras.size()) + " cameras, RMS " +
-                    detail::format_double(result.rms_px) + " px\n";
+  std::string out = "%YAML 1.1\n---\n# camcalib " + std::string(kVersion) + ": Kalibr camchain, " +
+                    std::to_string(result.cameras.size()) + " cameras\n";
   const std::vector<std::vector<int>> overlap = overlaps(result);
   for (size_t c = 0; c < result.cameras.size(); ++c) {
     std::string single;
@@ -258,7 +257,8 @@ IoStatus kalibr_text(const RigResult& result, const RigFileOptions& options, std
       const Eigen::Matrix4d T = (result.cameras[c].T_cam_ref * result.cameras[c - 1].T_cam_ref.inverse()).matrix();
       out += "  T_cn_cnm1:\n";
       for (int r = 0; r < 4; ++r) {
-        out += "  - " + yaml_list({T(r, 0), T(r, 1), T(r, 2), T(r, 3)}) + "\n";
+        // Indented below the key: YAML either way, and cv::FileStorage accepts only this.
+        out += "    - " + yaml_list({T(r, 0), T(r, 1), T(r, 2), T(r, 3)}) + "\n";
       }
     }
     std::vector<double> ov(overlap[c].begin(), overlap[c].end());
@@ -307,10 +307,11 @@ std::string ros_matrix(const char* name, int rows, int cols, const std::vector<d
 std::string ros_text(const StereoRectification& s, const RigResult& result, int c) {
   const Camera& camera = result.cameras[static_cast<size_t>(c)].calibration.camera;
   const ModelInfo& info = model_info(camera.model());
-  std::string out = "# ROS camera_info of camera " + std::to_string(c + 1) + " of a stereo pair (" +
-                    result.cameras[0].name + ", " + result.cameras[1].name +
-                    "), written by camcalib " + kVersion +
-                    "; rectified with cv::stereoRectify (CALIB_ZERO_DISPARITY)\n";
+  // Short comment lines: cv::FileStorage refuses a file whose first line is long.
+  std::string out = "# camcalib " + std::string(kVersion) + ": ROS camera_info, camera " +
+                    std::to_string(c + 1) + " of a stereo pair\n# (" + result.cameras[0].name +
+                    ", " + result.cameras[1].name + "), rectified as cv::stereoRectify with "
+                    "zero disparity\n";
   out += "image_width: " + std::to_string(s.image_size.width) + "\n";
   out += "image_height: " + std::to_string(s.image_size.height) + "\n";
   out += "camera_name: \"" + result.cameras[static_cast<size_t>(c)].name + "\"\n";

@@ -1,0 +1,290 @@
+// calib_app rig run as a program on OpenCV's stereo sample (data/left, data/right): the
+// JSON, Kalibr, OpenCV and ROS files read back (nlohmann-json, cv::FileStorage), the
+// summary, --fix-intrinsics; and every bad input: exit code, one-line message, nothing
+// written.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "support/io_test_util.h"
+
+namespace camcalib {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+using testing::RunResult;
+using testing::TempDir;
+using Json = nlohmann::json;
+
+const std::string kApp = CALIB_APP_PATH;
+const std::string kLeft = std::string(CAMCALIB_SOURCE_DIR) + "/data/left";
+const std::string kRight = std::string(CAMCALIB_SOURCE_DIR) + "/data/right";
+
+RunResult run_app(const TempDir& tmp, std::vector<std::string> args) {
+  return testing::run_program(kApp, args, tmp.path().string());
+}
+
+std::vector<std::string> stereo_args(const std::string& left, const std::string& right,
+                                     std::vector<std::string> more) {
+  std::vector<std::string> args = {"rig", "--corners", "left=" + left, "--corners", "right=" + right,
+                                   "--square", "25", "--image-size", "640x480", "--threads", "1"};
+  args.insert(args.end(), more.begin(), more.end());
+  return args;
+}
+
+// Copies a corner directory, renaming each file by `rename` (empty: skip it).
+void copy_dir(const std::string& from, const std::string& to,
+              const std::function<std::string(const std::string&)>& rename) {
+  fs::create_directories(to);
+  for (const auto& entry : fs::directory_iterator(from)) {
+    const std::string name = rename(entry.path().filename().string());
+    if (!name.empty()) fs::copy_file(entry.path(), to + "/" + name);
+  }
+}
+
+// The number in "left07.txt".
+int number_of(const std::string& name) { return std::stoi(name.substr(name.find_first_of("0123456789"))); }
+
+TEST(RigAppTest, StereoSampleJsonAndSummary) {
+  TempDir tmp;
+  const std::string out = tmp.file("rig.json");
+  const RunResult r = run_app(tmp, stereo_args(kLeft, kRight, {"-o", out}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("calibrated 2 cameras from 13 frames"));
+  EXPECT_THAT(r.out, HasSubstr("T_right_left:"));
+  EXPECT_THAT(r.out, HasSubstr("baseline 83.1"));
+  EXPECT_THAT(r.out, HasSubstr("Worst frames:"));
+  const Json j = Json::parse(testing::read_text(out));
+  ASSERT_EQ(j["cameras"].size(), 2u);
+  EXPECT_EQ(j["reference"], "left");
+  EXPECT_EQ(j["cameras"][0]["name"], "left");
+  EXPECT_EQ(j["cameras"][1]["name"], "right");
+  // Each camera in the single-camera layout.
+  for (const char* key : {"model", "intrinsics", "distortion", "std_dev", "rms_px", "views"}) {
+    EXPECT_TRUE(j["cameras"][1].contains(key)) << key;
+  }
+  const Json& pose = j["cameras"][1]["T_cam_ref"];
+  EXPECT_NEAR(pose["tvec"][0].get<double>(), -83.19, 0.1);
+  EXPECT_GT(pose["std_dev"]["translation"][0].get<double>(), 0.0);
+  EXPECT_EQ(j["cameras"][0]["T_cam_ref"]["tvec"], Json::array({0.0, 0.0, 0.0}));
+  EXPECT_EQ(j["frames"].size(), 13u);
+  EXPECT_EQ(j["frames"][0]["cameras"], 2);
+}
+
+TEST(RigAppTest, OpenCvStereoYamlAndRosPair) {
+  TempDir tmp;
+  const std::string json = tmp.file("rig.json"), yaml = tmp.file("stereo.yaml"), ros = tmp.file("ros.yaml");
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, kRight, {"-o", json, "-q"})).exit_code, 0);
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, kRight, {"-o", yaml, "-q"})).exit_code, 0);
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, kRight, {"-o", ros, "--format", "ros", "-q"})).exit_code, 0);
+  const Json j = Json::parse(testing::read_text(json));
+  cv::FileStorage fs(yaml, cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  cv::Mat M1, D1, M2, D2, R, T, E, F, R1, R2, P1, P2, Q;
+  for (auto [name, m] : std::vector<std::pair<const char*, cv::Mat*>>{
+           {"M1", &M1}, {"D1", &D1}, {"M2", &M2}, {"D2", &D2}, {"R", &R}, {"T", &T}, {"E", &E},
+           {"F", &F}, {"R1", &R1}, {"R2", &R2}, {"P1", &P1}, {"P2", &P2}, {"Q", &Q}}) {
+    fs[name] >> *m;
+    EXPECT_FALSE(m->empty()) << name;
+  }
+  EXPECT_EQ(M2.at<double>(0, 0), j["cameras"][1]["intrinsics"]["fx"].get<double>());
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(T.at<double>(i), j["cameras"][1]["T_cam_ref"]["tvec"][i].get<double>());
+  // E = [T]_x R.
+  const cv::Mat Tx = (cv::Mat_<double>(3, 3) << 0, -T.at<double>(2), T.at<double>(1), T.at<double>(2), 0,
+                      -T.at<double>(0), -T.at<double>(1), T.at<double>(0), 0);
+  EXPECT_LT(cv::norm(E - Tx * R), 1e-9);
+  // A horizontal pair with zero disparity: P2's Tx = -fx' * baseline, P1's 0.
+  const double baseline = cv::norm(T);
+  EXPECT_EQ(P1.at<double>(0, 3), 0.0);
+  EXPECT_NEAR(P2.at<double>(0, 3), -P2.at<double>(0, 0) * baseline, 1e-9 * baseline * P2.at<double>(0, 0));
+  EXPECT_EQ(P1.at<double>(0, 2), P2.at<double>(0, 2));
+  // ROS: one camera_info per camera with the same rectification.
+  const std::string ros_left = tmp.file("ros-left.yaml"), ros_right = tmp.file("ros-right.yaml");
+  ASSERT_TRUE(fs::exists(ros_left) && fs::exists(ros_right));
+  // ROS files have no YAML directive, which cv::FileStorage wants (read_calibration() adds
+  // it the same way).
+  const auto ros_storage = [](const std::string& path) {
+    return cv::FileStorage("%YAML:1.0\n" + testing::read_text(path), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  };
+  cv::FileStorage left = ros_storage(ros_left), right = ros_storage(ros_right);
+  std::vector<double> P_left, P_right;
+  left["projection_matrix"]["data"] >> P_left;
+  right["projection_matrix"]["data"] >> P_right;
+  ASSERT_EQ(P_right.size(), 12u);
+  EXPECT_EQ(P_left[3], 0.0);
+  EXPECT_LT(P_right[3], 0.0);
+  EXPECT_NEAR(P_right[3], P2.at<double>(0, 3), 1e-12 * baseline * P2.at<double>(0, 0));
+  EXPECT_EQ(static_cast<std::string>(right["distortion_model"]), "plumb_bob");
+}
+
+TEST(RigAppTest, KalibrCamchainReadsBack) {
+  TempDir tmp;
+  const std::string json = tmp.file("rig.json"), kalibr = tmp.file("camchain.yaml");
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, kRight, {"--distortion", "k1,k2,p1,p2", "-o", json, "-q"})).exit_code, 0);
+  const RunResult r = run_app(tmp, stereo_args(kLeft, kRight, {"--distortion", "k1,k2,p1,p2", "-o", kalibr,
+                                                               "--format", "kalibr", "-q"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json j = Json::parse(testing::read_text(json));
+  cv::FileStorage fs(kalibr, cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  for (const char* cam : {"cam0", "cam1"}) {
+    EXPECT_EQ(static_cast<std::string>(fs[cam]["camera_model"]), "pinhole");
+    EXPECT_EQ(static_cast<std::string>(fs[cam]["distortion_model"]), "radtan");
+  }
+  std::vector<double> intrinsics;
+  fs["cam1"]["intrinsics"] >> intrinsics;
+  ASSERT_EQ(intrinsics.size(), 4u);
+  EXPECT_EQ(intrinsics[0], j["cameras"][1]["intrinsics"]["fx"].get<double>());
+  std::vector<int> overlaps;
+  fs["cam1"]["cam_overlaps"] >> overlaps;
+  EXPECT_EQ(overlaps, std::vector<int>{0});
+  // T_cn_cnm1: a 4 x 4 list of rows; its translation in metres of the board's unit.
+  const cv::FileNode T = fs["cam1"]["T_cn_cnm1"];
+  ASSERT_EQ(T.size(), 4u);
+  for (int r = 0; r < 3; ++r) {
+    std::vector<double> row;
+    T[r] >> row;
+    ASSERT_EQ(row.size(), 4u);
+    EXPECT_EQ(row[3], j["cameras"][1]["T_cam_ref"]["tvec"][r].get<double>());
+  }
+  EXPECT_TRUE(fs["cam0"]["T_cn_cnm1"].empty());
+}
+
+TEST(RigAppTest, FixIntrinsicsHoldsTheGuesses) {
+  TempDir tmp;
+  const std::string left = tmp.file("left.json"), right = tmp.file("right.json"), rig = tmp.file("rig.json");
+  ASSERT_EQ(run_app(tmp, {"--corners", kLeft, "--square", "25", "--image-size", "640x480", "--output", left, "-q"}).exit_code, 0);
+  ASSERT_EQ(run_app(tmp, {"--corners", kRight, "--square", "25", "--image-size", "640x480", "--output", right, "-q"}).exit_code, 0);
+  const RunResult r = run_app(tmp, stereo_args(kLeft, kRight, {"--fix-intrinsics", "--initial-guess", "left=" + left,
+                                                               "--initial-guess", "right=" + right, "-o", rig}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("(held)"));
+  const Json j = Json::parse(testing::read_text(rig));
+  EXPECT_EQ(j["cameras"][1]["intrinsics"], Json::parse(testing::read_text(right))["intrinsics"]);
+  EXPECT_EQ(j["cameras"][0]["intrinsics"], Json::parse(testing::read_text(left))["intrinsics"]);
+  // Without a guess for every camera: a usage error.
+  const RunResult missing = run_app(tmp, stereo_args(kLeft, kRight, {"--fix-intrinsics", "--initial-guess", "left=" + left}));
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, StartsWith("calib_app: error: --fix-intrinsics"));
+}
+
+TEST(RigAppTest, FramesMatchedByNumberAndByOrder) {
+  TempDir tmp;
+  // right_7.txt = left07.txt; and by order, files named unlike the left ones.
+  const std::string by_number = tmp.file("number"), by_order = tmp.file("order");
+  copy_dir(kRight, by_number, [](const std::string& n) { return "cam_" + std::to_string(number_of(n)) + ".txt"; });
+  copy_dir(kRight, by_order, [](const std::string& n) {
+    return std::string(1, static_cast<char>('a' + number_of(n))) + ".txt";
+  });
+  const std::string a = tmp.file("a.json"), b = tmp.file("b.json"), c = tmp.file("c.json");
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, kRight, {"-o", a, "-q"})).exit_code, 0);
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, by_number, {"-o", b, "-q"})).exit_code, 0);
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, by_order, {"--match", "order", "-o", c, "-q"})).exit_code, 0);
+  const Json ja = Json::parse(testing::read_text(a)), jb = Json::parse(testing::read_text(b)),
+             jc = Json::parse(testing::read_text(c));
+  EXPECT_EQ(ja["cameras"][1]["T_cam_ref"], jb["cameras"][1]["T_cam_ref"]);
+  EXPECT_EQ(ja["cameras"][1]["T_cam_ref"], jc["cameras"][1]["T_cam_ref"]);
+}
+
+// A bad input: the exit code, a one-line message starting as given, and no output file.
+void expect_failure(const TempDir& tmp, const std::vector<std::string>& args, int code,
+                    const std::string& message) {
+  const std::string out = tmp.file("never.json");
+  std::vector<std::string> with_output = args;
+  with_output.insert(with_output.end(), {"-o", out});
+  const RunResult r = run_app(tmp, with_output);
+  EXPECT_EQ(r.exit_code, code) << r.err;
+  EXPECT_THAT(r.err, HasSubstr(message));
+  // Warnings (calib_app: warning: ...) may come first; the error is one line, the last.
+  EXPECT_THAT(r.err, StartsWith("calib_app: "));
+  const size_t last = r.err.rfind('\n', r.err.size() - 2);
+  EXPECT_THAT(r.err.substr(last == std::string::npos ? 0 : last + 1), StartsWith("calib_app: error: "));
+  EXPECT_EQ(r.err.find(":0:"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(RigAppTest, NoFrameInCommon) {
+  TempDir tmp;
+  const std::string right = tmp.file("right");
+  copy_dir(kRight, right, [](const std::string& n) { return "right" + std::to_string(50 + number_of(n)) + ".txt"; });
+  expect_failure(tmp, stereo_args(kLeft, right, {}), 3, "no frame in common with any other camera");
+}
+
+TEST(RigAppTest, DuplicateFrameNumbers) {
+  TempDir tmp;
+  const std::string right = tmp.file("right");
+  copy_dir(kRight, right, [](const std::string& n) { return n; });
+  fs::copy_file(kRight + "/right03.txt", right + "/right_3.txt");
+  expect_failure(tmp, stereo_args(kLeft, right, {}), 3, "right_3.txt: frame number 3 is used by right03.txt too");
+}
+
+TEST(RigAppTest, CameraListedTwice) {
+  TempDir tmp;
+  expect_failure(tmp, {"rig", "--corners", "left=" + kLeft, "--corners", "left=" + kRight}, 2,
+                 "camera left is listed twice");
+}
+
+TEST(RigAppTest, MismatchedPatterns) {
+  TempDir tmp;
+  // The right camera's files of a 9 x 4 board (its first four rows).
+  const std::string right = tmp.subdir("right");
+  for (const auto& entry : fs::directory_iterator(kRight)) {
+    std::istringstream in(testing::read_text(entry.path().string()));
+    std::string line, text = "4,9\n";
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      if (line[0] - '0' < 4) text += line + "\n";
+    }
+    testing::write_text(right + "/" + entry.path().filename().string(), text);
+  }
+  expect_failure(tmp, stereo_args(kLeft, right, {}), 3, "the cameras must see one board");
+}
+
+TEST(RigAppTest, OneCamerasFileMalformed) {
+  TempDir tmp;
+  const std::string right = tmp.file("right");
+  copy_dir(kRight, right, [](const std::string& n) { return n; });
+  testing::write_text(right + "/right05.txt", "6,9\n0,0,1.0,nonsense\n");
+  expect_failure(tmp, stereo_args(kLeft, right, {}), 3, "right05.txt:2:");
+}
+
+TEST(RigAppTest, MatchOrderNeedsEqualCounts) {
+  TempDir tmp;
+  const std::string right = tmp.file("right");
+  copy_dir(kRight, right, [](const std::string& n) { return n == "right14.txt" ? std::string() : n; });
+  expect_failure(tmp, stereo_args(kLeft, right, {"--match", "order"}), 3, "has 12 files and left has 13");
+}
+
+TEST(RigAppTest, DisconnectedCamerasFailWithExitFour) {
+  TempDir tmp;
+  // a, b share frames 1-6; c, d share frames 7-14; nothing links the pairs.
+  const auto keep = [](bool first) {
+    return [first](const std::string& n) { return (number_of(n) <= 6) == first ? n : std::string(); };
+  };
+  const std::string a = tmp.file("a"), b = tmp.file("b"), c = tmp.file("c"), d = tmp.file("d");
+  copy_dir(kLeft, a, keep(true));
+  copy_dir(kRight, b, keep(true));
+  copy_dir(kLeft, c, keep(false));
+  copy_dir(kRight, d, keep(false));
+  expect_failure(tmp,
+                 {"rig", "--corners", "a=" + a, "--corners", "b=" + b, "--corners", "c=" + c, "--corners",
+                  "d=" + d, "--square", "25", "--image-size", "640x480"},
+                 4, "cameras c and d share no used frame, directly or through other cameras, with a and b");
+}
+
+TEST(RigAppTest, StereoFormatsNeedTwoCameras) {
+  TempDir tmp;
+  expect_failure(tmp, {"rig", "--corners", "a=" + kLeft, "--corners", "b=" + kRight, "--corners", "c=" + kLeft,
+                       "--format", "opencv"},
+                 2, "--format opencv holds a stereo pair");
+}
+
+}  // namespace
+}  // namespace camcalib

@@ -1,0 +1,148 @@
+// calibrate_rig() against cv::stereoCalibrate on OpenCV's stereo sample (data/left and
+// data/right: the corners of left*.jpg / right*.jpg, the 13 pairs stereo_calib.xml lists,
+// every board seen by both), on identical observations: flags 0 (every intrinsic and the
+// pose estimated), and CALIB_FIX_INTRINSIC (cameras held at cv::calibrateCamera's).
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+
+#include "camcalib/io/corner_io.h"
+#include "camcalib/rig.h"
+
+namespace camcalib {
+namespace {
+
+const std::string kSource = CAMCALIB_SOURCE_DIR;
+
+struct StereoSample {
+  RigObservations rig;
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> left, right;
+};
+
+StereoSample load() {
+  StereoSample s;
+  const CornerDirResult left = read_corner_dir(kSource + "/data/left", 25.0);
+  const CornerDirResult right = read_corner_dir(kSource + "/data/right", 25.0);
+  EXPECT_TRUE(left.errors.empty() && right.errors.empty());
+  EXPECT_EQ(left.views.size(), 13u);
+  EXPECT_EQ(right.views.size(), 13u);
+  s.rig.cameras = {{"left", {}, left.views}, {"right", {}, right.views}};
+  for (size_t k = 0; k < left.views.size(); ++k) {
+    s.rig.frame_names.push_back(left.views[k].name);
+    s.rig.cameras[0].frames.push_back(static_cast<int>(k));
+    s.rig.cameras[1].frames.push_back(static_cast<int>(k));
+    std::vector<cv::Point3f> object;
+    std::vector<cv::Point2f> l, r;
+    for (size_t i = 0; i < left.views[k].board_points.size(); ++i) {
+      // The same board point in both files: the grid's (col, row) times the square.
+      EXPECT_EQ(left.views[k].board_points[i], right.views[k].board_points[i]);
+      object.emplace_back(static_cast<float>(left.views[k].board_points[i].x()),
+                          static_cast<float>(left.views[k].board_points[i].y()), 0.0f);
+      // The corner files hold OpenCV's float corners exactly.
+      l.emplace_back(static_cast<float>(left.views[k].image_points[i].x()),
+                     static_cast<float>(left.views[k].image_points[i].y()));
+      r.emplace_back(static_cast<float>(right.views[k].image_points[i].x()),
+                     static_cast<float>(right.views[k].image_points[i].y()));
+    }
+    s.object.push_back(object);
+    s.left.push_back(l);
+    s.right.push_back(r);
+  }
+  return s;
+}
+
+RigOptions options() {
+  RigOptions o;
+  o.cameras[0].image_width = 640;
+  o.cameras[0].image_height = 480;
+  o.cameras[0].reject_outliers = false;  // cv::stereoCalibrate has no outliers.
+  o.cameras[0].num_threads = 1;
+  return o;
+}
+
+const cv::TermCriteria kTight(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 10000, 1e-16);
+
+// Every parameter's difference in units of camcalib's standard deviation.
+void expect_agreement(const RigResult& result, const cv::Mat& K1, const cv::Mat& D1,
+                      const cv::Mat& K2, const cv::Mat& D2, const cv::Mat& R, const cv::Mat& T,
+                      double tolerance, bool intrinsics) {
+  ASSERT_TRUE(result.ok()) << result.message;
+  if (intrinsics) {
+    const cv::Mat* K[] = {&K1, &K2};
+    const cv::Mat* D[] = {&D1, &D2};
+    for (int c = 0; c < 2; ++c) {
+      const CalibrationResult& cal = result.cameras[static_cast<size_t>(c)].calibration;
+      const CameraParams& p = cal.camera.params();
+      const double opencv[] = {K[c]->at<double>(0, 0), K[c]->at<double>(1, 1), K[c]->at<double>(0, 2),
+                               K[c]->at<double>(1, 2), D[c]->at<double>(0), D[c]->at<double>(1),
+                               D[c]->at<double>(4), D[c]->at<double>(2), D[c]->at<double>(3)};
+      const int index[] = {kFx, kFy, kCx, kCy, kK1, kK2, kK3, kP1, kP2};
+      for (int i = 0; i < 9; ++i) {
+        const double z = (p[index[i]] - opencv[i]) / cal.std_dev[index[i]];
+        EXPECT_LT(std::abs(z), tolerance) << "camera " << c << " " << cal.camera.param_name(index[i])
+                                          << ": camcalib " << p[index[i]] << ", OpenCV " << opencv[i];
+      }
+    }
+  }
+  Eigen::Matrix3d R_cv;
+  Eigen::Vector3d T_cv;
+  for (int r = 0; r < 3; ++r) {
+    T_cv[r] = T.at<double>(r);
+    for (int c = 0; c < 3; ++c) R_cv(r, c) = R.at<double>(r, c);
+  }
+  const RigCameraResult& right = result.cameras[1];
+  const Eigen::Vector3d dphi = so3_log(right.T_cam_ref.quaternion() * Eigen::Quaterniond(R_cv).conjugate());
+  const Eigen::Vector3d dt = right.T_cam_ref.translation() - T_cv;
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(std::abs(dphi[i] * 180.0 / M_PI) / right.T_cam_ref_std_dev[i], tolerance) << "rotation " << i;
+    EXPECT_LT(std::abs(dt[i]) / right.T_cam_ref_std_dev[3 + i], tolerance)
+        << "translation " << i << ": camcalib " << right.T_cam_ref.translation()[i] << ", OpenCV " << T_cv[i];
+  }
+}
+
+TEST(RigOpenCvTest, AgreesWithStereoCalibrate) {
+  const StereoSample s = load();
+  cv::Mat K1, D1, K2, D2, R, T, E, F;
+  const double rms = cv::stereoCalibrate(s.object, s.left, s.right, K1, D1, K2, D2, cv::Size(640, 480),
+                                         R, T, E, F, 0, kTight);
+  const RigResult result = calibrate_rig(s.rig, options());
+  expect_agreement(result, K1, D1, K2, D2, R, T, 1e-3, true);
+  // OpenCV's RMS is over both cameras' points: the same sum of squares.
+  EXPECT_NEAR(result.rms_px, rms, 1e-6);
+}
+
+TEST(RigOpenCvTest, FixIntrinsicAgreesWithStereoCalibrate) {
+  const StereoSample s = load();
+  cv::Mat K1, D1, K2, D2, rvecs, tvecs;
+  cv::calibrateCamera(s.object, s.left, cv::Size(640, 480), K1, D1, rvecs, tvecs, 0, kTight);
+  cv::calibrateCamera(s.object, s.right, cv::Size(640, 480), K2, D2, rvecs, tvecs, 0, kTight);
+  cv::Mat R, T, E, F;
+  cv::stereoCalibrate(s.object, s.left, s.right, K1, D1, K2, D2, cv::Size(640, 480), R, T, E, F,
+                      cv::CALIB_FIX_INTRINSIC, kTight);
+  RigOptions o = options();
+  o.fix_intrinsics = true;
+  o.cameras.push_back(o.cameras[0]);
+  const cv::Mat* K[] = {&K1, &K2};
+  const cv::Mat* D[] = {&D1, &D2};
+  for (int c = 0; c < 2; ++c) {
+    Intrinsics in{K[c]->at<double>(0, 0), K[c]->at<double>(1, 1), K[c]->at<double>(0, 2),
+                  K[c]->at<double>(1, 2), 0.0};
+    Distortion d{D[c]->at<double>(0), D[c]->at<double>(1), D[c]->at<double>(4), D[c]->at<double>(2),
+                 D[c]->at<double>(3)};
+    o.cameras[static_cast<size_t>(c)].initial_guess = Camera(in, d, 640, 480);
+  }
+  const RigResult result = calibrate_rig(s.rig, o);
+  ASSERT_TRUE(result.ok()) << result.message;
+  for (int c = 0; c < 2; ++c) {
+    EXPECT_EQ(result.cameras[static_cast<size_t>(c)].calibration.camera.params(),
+              o.cameras[static_cast<size_t>(c)].initial_guess->params());
+  }
+  expect_agreement(result, K1, D1, K2, D2, R, T, 1e-3, false);
+}
+
+}  // namespace
+}  // namespace camcalib
