@@ -11,6 +11,7 @@ add_library(camcalib
   extrinsics.cc
   distortion_init.cc
   calibrate.cc
+  uncertainty.cc
   rig.cc
   models/double_sphere.cc
   models/eucm.cc
@@ -20,6 +21,7 @@ add_library(camcalib
   models/pinhole_radtan.cc
   pipeline/cost.cc
   pipeline/covariance.cc
+  pipeline/diagnostics.cc
   pipeline/initialise.cc
   pipeline/outliers.cc
   pipeline/problem.cc

@@ -21,6 +21,7 @@
 #include "camcalib/io/result_io.h"
 #include "camcalib/io/undistort.h"
 #include "camcalib/models/models.h"
+#include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
 #include "support/bad_corner_files.h"
 #include "support/io_test_util.h"
@@ -122,6 +123,12 @@ void expect_json_equals_result(const Json& j, const CalibrationResult& r) {
   EXPECT_EQ(number(j["solver"]["initial_rms_px"]), r.initial_rms_px);
 }
 
+std::string format_g3(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.3g", value);
+  return buffer;
+}
+
 TEST(CalibApp, JsonOnTheDataSetHasTheLibrarysNumbers) {
   TempDir tmp;
   const std::string out = tmp.file("camera.json");
@@ -145,6 +152,27 @@ TEST(CalibApp, JsonOnTheDataSetHasTheLibrarysNumbers) {
     EXPECT_THAT(run.out, HasSubstr(text));
   }
   EXPECT_THAT(run.out, Not(HasSubstr("Stages")));
+
+  // The projection uncertainty: the sigma used and the grid at infinity, as the library's.
+  EXPECT_EQ(number(j["pixel_noise_px"]), r.pixel_noise_px);
+  CalibrationResult sized = r;
+  sized.camera.set_image_size(640, 480);
+  const UncertaintyGrid grid = projection_uncertainty_grid(sized);
+  const Json& u = j["projection_uncertainty"];
+  EXPECT_TRUE(u["distance"].is_null());
+  EXPECT_EQ(u["step_px"].get<int>(), grid.step_px);
+  EXPECT_EQ(u["columns"].get<int>(), grid.columns);
+  EXPECT_EQ(u["rows"].get<int>(), grid.rows);
+  ASSERT_EQ(u["values_px"].size(), grid.values_px.size());
+  for (std::size_t i = 0; i < grid.values_px.size(); ++i) {
+    EXPECT_EQ(number(u["values_px"][i]), grid.values_px[i]) << i;
+  }
+  EXPECT_THAT(run.out, HasSubstr("Projection uncertainty at infinity (worst-direction 1-sigma, "
+                                 "pixel noise " + format_g3(r.pixel_noise_px) + " px): " +
+                                 format_g3(grid.centre_px) + " px at the image centre, median " +
+                                 format_g3(grid.median_px) + " px, max " +
+                                 format_g3(grid.max_px) + " px over the image"));
+  EXPECT_TRUE(j["warnings"].is_array());
 }
 
 // Without outlier rejection the fit is cv::calibrateCamera's (data/README.md's reference
@@ -850,12 +878,15 @@ TEST(CalibAppImages, UnreadableAndBoardlessImagesAreNamedAndSkipped) {
                                                 "--output", tmp.file("c.json")},
                                                kImageArgs));
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/broken.jpg: cannot read the image"));
+  EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/broken.jpg: not an image: the content is no PNG"));
   EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/blank.png: no complete chessboard"));
-  EXPECT_THAT(run.out, HasSubstr("in 4 of 6 images"));
-  EXPECT_THAT(run.out, HasSubstr("skipped broken.jpg: cannot read"));
+  // The classic detector's board of left02.jpg fails the check of detections (detect_test).
+  EXPECT_THAT(run.err, HasSubstr("warning: " + dir + "/left02.jpg: the classic detector's board "
+                                 "fails the check: corner (row 5, col 0) is"));
+  EXPECT_THAT(run.out, HasSubstr("in 3 of 6 images"));
+  EXPECT_THAT(run.out, HasSubstr("skipped broken.jpg: not an image"));
   EXPECT_THAT(run.out, HasSubstr("skipped blank.png: no complete chessboard"));
-  EXPECT_EQ(Json::parse(read_text(tmp.file("c.json")))["views"].size(), 4u);
+  EXPECT_EQ(Json::parse(read_text(tmp.file("c.json")))["views"].size(), 3u);
 }
 
 // The images give the image size: --format ros and --fix-principal-point need no
@@ -981,11 +1012,11 @@ TEST(CalibAppImages, ImageFilesAndAGlobPatternCalibrateAsADirectoryDoes) {
     return j;
   };
   const Json from_dir = calibrate_from({dir}, tmp.file("dir.json"));
-  EXPECT_EQ(from_dir["views"].size(), 9u);
+  EXPECT_EQ(from_dir["views"].size(), 8u);  // The classic board of left02.jpg fails the check.
   EXPECT_EQ(calibrate_from({kImages + "/left0*.jpg"}, tmp.file("glob.json")), from_dir);
   EXPECT_EQ(calibrate_from(files, tmp.file("files.json")), from_dir);
   const Json reordered =
-      calibrate_from({kImages + "/left03.jpg", kImages + "/left01.jpg", kImages + "/left02.jpg"},
+      calibrate_from({kImages + "/left03.jpg", kImages + "/left01.jpg", kImages + "/left04.jpg"},
                      tmp.file("three.json"));
   ASSERT_EQ(reordered["views"].size(), 3u);
   EXPECT_EQ(reordered["views"][0]["name"], "left03.jpg");
@@ -1015,14 +1046,18 @@ TEST(CalibAppImages, NoReadableImageNoBoardOrMixedSizesExitThree) {
   const std::string boardless = tmp.subdir("boardless");
   cv::imwrite(boardless + "/a.png", blank_image());
   cv::imwrite(boardless + "/b.png", blank_image());
+  // Two images of 320 x 240 and one of 640 x 480: the odd one is left01.jpg, skipped
+  // (named in a warning), and the two others hold no board.
   const std::string mixed = tmp.subdir("mixed");
   fs::copy_file(kImages + "/left01.jpg", mixed + "/left01.jpg");
   cv::imwrite(mixed + "/small.png", blank_image(320, 240));
+  cv::imwrite(mixed + "/small2.png", blank_image(320, 240));
   const std::string empty = tmp.subdir("empty");
   const std::pair<std::string, std::string> cases[] = {
       {unreadable, "none of the 2 image files can be read"},
       {boardless, "no image holds a complete chessboard"},
-      {mixed, "all images must come from one camera"},
+      {mixed, "warning: " + mixed + "/left01.jpg: the image is 640 x 480 pixels but 2 of the 3 "
+              "readable images are 320 x 240"},
       {empty, "no image files"},
   };
   for (const auto& [dir, message] : cases) {
@@ -1119,7 +1154,7 @@ TEST(CalibAppReport, FilesArePngsNotBlankAndIndexRefersToEach) {
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_THAT(run.out, HasSubstr("Wrote the report " + report + "/index.html"));
   const std::string html = read_text(report + "/index.html");
-  ASSERT_EQ(report_picture_names().size(), 6u);
+  ASSERT_EQ(report_picture_names().size(), 8u);
   for (const std::string& name : report_picture_names()) {
     const std::string path = report + "/" + name;
     ASSERT_TRUE(fs::exists(path)) << name;
