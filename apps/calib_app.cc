@@ -610,7 +610,8 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   app.set_version_flag("--version", std::string(kProgram) + " " + kVersion);
   app.footer(calibrate_footer() +
              "Each sub-command has its own --help: calib_app calibrate --help,\n"
-             "calib_app undistort --help, calib_app rig --help (a rig of cameras).\n");
+             "calib_app undistort --help, calib_app rig --help (a rig of cameras),\n"
+             "calib_app rectify --help (a stereo pair's images).\n");
   CalibrateFlags flags;
   add_calibrate_options(&app, options, &flags);
   CLI::App* calibrate_cmd = app.add_subcommand(
@@ -1229,6 +1230,7 @@ int run_undistort(const UndistortAppOptions& options) {
 int run(int argc, char** argv) {
   // calib_app rig has its own flags and file (rig_command.cc).
   if (argc > 1 && std::string(argv[1]) == "rig") return camcalib::app::run_rig(argc - 1, argv + 1);
+  if (argc > 1 && std::string(argv[1]) == "rectify") return camcalib::app::run_rectify(argc - 1, argv + 1);
   AppOptions options;
   UndistortAppOptions undistort_options;
   bool undistort = false;

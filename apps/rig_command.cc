@@ -17,8 +17,11 @@
 
 #include "camcalib/io/corner_io.h"
 #include "camcalib/io/detect.h"
+#include "camcalib/io/rectify.h"
 #include "camcalib/io/result_io.h"
 #include "camcalib/io/rig_io.h"
+#include "camcalib/io/rig_report.h"
+#include "camcalib/io/report.h"
 #include "camcalib/rig.h"
 #include "camcalib/version.h"
 
@@ -65,7 +68,7 @@ bool parse_size(const std::string& text, int* w, int* h) {
 
 struct RigAppOptions {
   std::vector<std::string> corners, images, models, sizes, guesses;
-  std::string pattern, match = "name", output, format, distortion;
+  std::string pattern, match = "name", output, format, distortion, report;
   double square = 1.0;
   bool fix_intrinsics = false, keep_outliers = false, quiet = false, verbose = false;
   int threads = 0;
@@ -103,6 +106,7 @@ int run_rig(int argc, char** argv) {
                "Hold every camera at its --initial-guess; estimate the poses only");
   app.add_option("--initial-guess", o.guesses, "NAME=FILE: a camera's calibration to start from");
   app.add_flag("--keep-outliers", o.keep_outliers, "Do not reject outliers");
+  app.add_option("--report", o.report, "Directory for the report (rig from above, visibility, per camera)");
   app.add_option("--threads", o.threads, "Threads (0: all cores)")->check(CLI::NonNegativeNumber);
   app.add_flag("--quiet,-q", o.quiet, "Only errors");
   app.add_flag("--verbose,-v", o.verbose, "Every frame in the summary");
@@ -240,6 +244,13 @@ int run_rig(int argc, char** argv) {
     }
   }
 
+  if (!o.report.empty()) {
+    if (const IoStatus usable = check_report_dir(o.report); !usable.ok()) {
+      print_error(usable.error->to_string());
+      return kExitInput;
+    }
+  }
+
   // --- Guesses ---
   for (size_t c = 0; c < cameras.size(); ++c) {
     if (guesses[c].empty()) continue;
@@ -364,6 +375,13 @@ int run_rig(int argc, char** argv) {
       return kExitInput;
     }
   }
+  if (!o.report.empty()) {
+    const IoStatus status = write_rig_report(o.report, rig, result);
+    if (!status.ok()) {
+      print_error(status.error->to_string());
+      return kExitInput;
+    }
+  }
   if (o.quiet) return kExitSuccess;
 
   // --- The summary ---
@@ -421,6 +439,85 @@ int run_rig(int argc, char** argv) {
   out << "\nSolver: " << result.iterations << " iterations, " << (result.converged ? "converged" : "not converged")
       << ", " << fmt("%.3f", result.seconds) << " s\n";
   for (const std::string& file : written) out << "Wrote " << file << " (" << result_format_name(format) << ")\n";
+  if (!o.report.empty()) out << "Wrote the report " << (std::filesystem::path(o.report) / "index.html").string() << "\n";
+  return kExitSuccess;
+}
+
+int run_rectify(int argc, char** argv) {
+  CLI::App app{"Rectifies the image pairs of a stereo rig (cv::stereoRectify, zero disparity) and\n"
+               "measures the rectification error: the disparity across the baseline of the\n"
+               "chessboard corners after rectification (0 for a perfect calibration).",
+               "calib_app rectify"};
+  std::string calibration, out, pattern, match = "name";
+  std::vector<std::string> images;
+  app.add_option("--calibration", calibration, "The rig file: camcalib rig JSON or OpenCV stereo YAML")->required();
+  app.add_option("--images", images, "NAME=DIR, twice: camera 1's (the reference's) images, then camera 2's")->required();
+  app.add_option("--out", out, "Directory for the rectified images (OUT/NAME/ per camera)")->required();
+  app.add_option("--pattern", pattern, "COLSxROWS inner corners: measure the rectification error");
+  app.add_option("--match", match, "How images are paired: name (default) or order")
+      ->check(CLI::IsMember({"name", "order"}));
+  app.footer("Exit codes: 0 success, 2 usage error, 3 input error (the calibration cannot be\n"
+             "read, the images cannot be paired, --out cannot be written).\n");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    print_error(e.what());
+    std::cerr << "Run 'calib_app rectify --help' for the options.\n";
+    return kExitUsage;
+  }
+  std::vector<Assignment> cameras;
+  for (const std::string& text : images) {
+    const std::optional<Assignment> a = split_assignment(text, false);
+    if (!a) {
+      print_error("--images " + text + ": expected NAME=DIR");
+      return kExitUsage;
+    }
+    cameras.push_back(*a);
+  }
+  if (cameras.size() != 2 || cameras[0].name == cameras[1].name) {
+    print_error("calib_app rectify takes a stereo pair: give --images NAME=DIR twice, with two names");
+    return kExitUsage;
+  }
+  RectifyOptions options;
+  options.match = match == "order" ? FrameMatching::kOrder : FrameMatching::kName;
+  if (!pattern.empty()) {
+    int cols = 0, rows = 0;
+    if (!parse_size(pattern, &cols, &rows)) {
+      print_error("--pattern " + pattern + ": expected COLSxROWS, e.g. 9x6");
+      return kExitUsage;
+    }
+    options.pattern = cv::Size(cols, rows);
+  }
+  const StereoFile stereo = read_stereo_calibration(calibration);
+  if (!stereo.ok()) {
+    print_error(stereo.error->to_string());
+    return kExitInput;
+  }
+  if (!stereo.names.empty() && (stereo.names[0] != cameras[0].name || stereo.names[1] != cameras[1].name)) {
+    print_error(calibration + ": the rig's cameras are " + stereo.names[0] + " and " + stereo.names[1] +
+                ", but --images names " + cameras[0].name + " and " + cameras[1].name + " (in this order)");
+    return kExitUsage;
+  }
+  const RectifyResult result =
+      rectify_stereo_dirs(stereo, cameras[0].name, cameras[0].value, cameras[1].name, cameras[1].value, out, options);
+  for (const IoError& w : result.warnings) std::cerr << "calib_app: warning: " << w.to_string() << "\n";
+  if (!result.ok()) {
+    for (const IoError& e : result.errors) print_error(e.file.empty() ? calibration + ": " + e.message : e.to_string());
+    return kExitInput;
+  }
+  std::cout << "calib_app " << kVersion << ": rectified " << result.num_pairs << " pairs into " << out << " ("
+            << (result.rectification.vertical ? "vertical" : "horizontal") << " rig)\n";
+  if (options.pattern) {
+    const char* across = result.rectification.vertical ? "horizontal" : "vertical";
+    std::cout << "Rectification error: " << across << " disparity of " << result.num_points << " corners in "
+              << result.measured_pairs << " pairs: mean |d| " << fmt("%.4f", result.mean_abs_px) << " px, RMS "
+              << fmt("%.4f", result.rms_px) << " px, max " << fmt("%.4f", result.max_abs_px) << " px";
+    if (!result.worst_pair.empty()) {
+      std::cout << " (" << result.worst_pair << ", corner " << result.worst_point << ")";
+    }
+    std::cout << "\n";
+  }
   return kExitSuccess;
 }
 

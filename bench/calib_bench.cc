@@ -29,7 +29,9 @@
 
 #include "camcalib/calibrate.h"
 #include "camcalib/models/models.h"
+#include "camcalib/rig.h"
 #include "support/synthetic.h"
+#include "support/synthetic_rig.h"
 
 namespace {
 
@@ -47,6 +49,7 @@ struct BenchOptions {
   std::string write_corners_dir;  // Write grid corner files instead of timing.
   int write_corners_views = 150;
   camcalib::CameraModel model = camcalib::CameraModel::kPinholeRadtan;
+  bool rig = false;  // --rig: calibrate_rig() on 4 cameras against calibrate() on as many views.
 };
 
 // The scene's camera: the default pinhole-radtan one, or for another model a camera of
@@ -367,6 +370,8 @@ void usage() {
       "                           pinhole-radtan; others: no OpenCV runs)\n"
       "  --repeat N               best of N runs (default 3; OpenCV only below 100 views)\n"
       "  --seed S                 scene seed (default 6)\n"
+      "  --rig                    calibrate_rig() on 4 cameras x --sizes frames (each seen\n"
+      "                           by 2-4 cameras) against calibrate() on as many views\n"
       "  --noise PX               pixel noise sigma (default 0.3)\n"
       "  --no-fork                run in this process (for profilers); memory is cumulative\n"
       "  --write-corners DIR N    write N views as grid corner files to DIR (existing) and\n"
@@ -374,6 +379,95 @@ void usage() {
 }
 
 }  // namespace
+
+// --rig: 4 cameras (2 x 2, 2 board units apart, turned a little), every frame seen by 2 to
+// 4 of them (observations dropped at random from the cameras that see it), against
+// calibrate() on one camera with as many views: the rig solve's cost per view, and how it
+// grows with the number of frames. In-process, best of `repeat`.
+int run_rig_bench(const BenchOptions& options) {
+  using namespace camcalib;
+  std::printf("| frames | views | rig | per view | one camera, same views | ratio | rig RMS px | iterations |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  const std::vector<SE3> T_cam_ref = {SE3(), testing::yawed(-3.0, Eigen::Vector3d(2.0, 0.0, 0.0)).inverse(),
+                                      testing::yawed(2.0, Eigen::Vector3d(0.0, 2.0, 0.0)).inverse(),
+                                      testing::yawed(-1.0, Eigen::Vector3d(2.0, 2.0, 0.2)).inverse()};
+  const std::vector<Camera> cameras = {testing::rig_camera(0), testing::rig_camera(1), testing::rig_camera(0),
+                                       testing::rig_camera(1)};
+  for (const int frames : options.sizes) {
+    testing::SyntheticRigOptions so;
+    so.num_frames = frames;
+    so.noise_px = options.noise_px;
+    so.seed = options.seed;
+    const testing::SyntheticRig scene = testing::make_rig(cameras, T_cam_ref, so);
+    // Per frame, the cameras that see it; keep 2..4 of them.
+    std::vector<std::vector<std::pair<int, int>>> seen(scene.T_ref_board.size());
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      for (size_t k = 0; k < scene.noisy.cameras[c].frames.size(); ++k) {
+        seen[static_cast<size_t>(scene.noisy.cameras[c].frames[k])].push_back({static_cast<int>(c), static_cast<int>(k)});
+      }
+    }
+    std::mt19937_64 rng(options.seed + 1);
+    RigObservations rig;
+    rig.cameras.resize(cameras.size());
+    for (size_t c = 0; c < cameras.size(); ++c) rig.cameras[c].name = scene.noisy.cameras[c].name;
+    int views = 0;
+    for (auto& list : seen) {
+      if (list.size() < 2) continue;
+      std::shuffle(list.begin(), list.end(), rng);
+      const size_t keep = std::min(list.size(), static_cast<size_t>(2 + rng() % 3));
+      const int frame = static_cast<int>(rig.frame_names.size());
+      rig.frame_names.push_back("frame" + std::to_string(frame));
+      for (size_t i = 0; i < keep; ++i) {
+        const auto [c, k] = list[i];
+        rig.cameras[static_cast<size_t>(c)].frames.push_back(frame);
+        rig.cameras[static_cast<size_t>(c)].views.push_back(scene.noisy.cameras[static_cast<size_t>(c)].views[static_cast<size_t>(k)]);
+        ++views;
+      }
+    }
+    RigOptions rig_options;
+    rig_options.cameras.clear();
+    for (const Camera& camera : cameras) {
+      CalibrationOptions o;
+      o.image_width = camera.image_width();
+      o.image_height = camera.image_height();
+      o.num_threads = options.threads;
+      rig_options.cameras.push_back(o);
+    }
+    double rig_seconds = std::numeric_limits<double>::infinity(), single_seconds = rig_seconds;
+    RigResult result;
+    for (int r = 0; r < std::max(1, options.repeat); ++r) {
+      const auto start = Clock::now();
+      result = calibrate_rig(rig, rig_options);
+      rig_seconds = std::min(rig_seconds, std::chrono::duration<double>(Clock::now() - start).count());
+    }
+    if (!result.ok()) {
+      std::fprintf(stderr, "calib_bench: rig of %d frames failed: %s\n", frames, result.message.c_str());
+      return 1;
+    }
+    testing::SyntheticOptions single;
+    single.num_views = views;
+    single.noise_px = options.noise_px;
+    single.seed = options.seed;
+    const testing::SyntheticScene one = testing::make_scene(testing::default_synthetic_camera(), single);
+    CalibrationOptions o;
+    o.num_threads = options.threads;
+    for (int r = 0; r < std::max(1, options.repeat); ++r) {
+      const auto start = Clock::now();
+      const CalibrationResult c = calibrate(one.views, o);
+      single_seconds = std::min(single_seconds, std::chrono::duration<double>(Clock::now() - start).count());
+      if (!c.ok()) return 1;
+    }
+    std::printf("| %d | %d | %.3f s | %.3f ms | %.3f s | %.2f | %.6f | %d |\n", static_cast<int>(rig.frame_names.size()),
+                views, rig_seconds, 1e3 * rig_seconds / views, single_seconds, rig_seconds / single_seconds,
+                result.rms_px, result.iterations);
+    std::fflush(stdout);
+  }
+  std::printf("\nrig: calibrate_rig() on 4 cameras (2 pinhole-radtan 1280x960, 2 1024x768), each frame seen by 2-4 "
+              "of them, 8x11 board, noise %.2f px, seed %u, %d thread(s) (0: all); one camera: calibrate() on as "
+              "many views of the 1280x960 camera; best of %d.\n",
+              options.noise_px, options.seed, options.threads, std::max(1, options.repeat));
+  return 0;
+}
 
 int main(int argc, char** argv) {
   BenchOptions options;
@@ -413,6 +507,8 @@ int main(int argc, char** argv) {
       options.seed = static_cast<unsigned>(std::strtoul(value().c_str(), nullptr, 10));
     } else if (arg == "--noise") {
       options.noise_px = std::atof(value().c_str());
+    } else if (arg == "--rig") {
+      options.rig = true;
     } else if (arg == "--no-fork") {
       options.fork_children = false;
     } else if (arg == "--write-corners") {
@@ -429,6 +525,7 @@ int main(int argc, char** argv) {
   }
 
   if (!options.write_corners_dir.empty()) return write_corner_files(options);
+  if (options.rig) return run_rig_bench(options);
   if (options.model != camcalib::CameraModel::kPinholeRadtan) options.max_opencv_views = 0;
 
   struct Row {

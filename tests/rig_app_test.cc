@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "support/io_test_util.h"
 
@@ -76,6 +78,20 @@ TEST(RigAppTest, StereoSampleJsonAndSummary) {
   EXPECT_EQ(j["cameras"][0]["T_cam_ref"]["tvec"], Json::array({0.0, 0.0, 0.0}));
   EXPECT_EQ(j["frames"].size(), 13u);
   EXPECT_EQ(j["frames"][0]["cameras"], 2);
+}
+
+TEST(RigAppTest, Report) {
+  TempDir tmp;
+  const std::string report = tmp.file("report");
+  const RunResult r = run_app(tmp, stereo_args(kLeft, kRight, {"--report", report}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* file : {"index.html", "rig.png", "visibility.png", "left/index.html", "right/index.html",
+                           "right/residuals.png"}) {
+    EXPECT_TRUE(fs::exists(report + "/" + file)) << file;
+  }
+  EXPECT_THAT(testing::read_text(report + "/index.html"), HasSubstr("<a href=\"right/index.html\">right</a>"));
+  const cv::Mat visibility = cv::imread(report + "/visibility.png");
+  EXPECT_FALSE(visibility.empty());
 }
 
 TEST(RigAppTest, OpenCvStereoYamlAndRosPair) {
@@ -284,6 +300,112 @@ TEST(RigAppTest, StereoFormatsNeedTwoCameras) {
   expect_failure(tmp, {"rig", "--corners", "a=" + kLeft, "--corners", "b=" + kRight, "--corners", "c=" + kLeft,
                        "--format", "opencv"},
                  2, "--format opencv holds a stereo pair");
+}
+
+const std::string kImages = std::string(CAMCALIB_SOURCE_DIR) + "/third_party/opencv-samples";
+
+// The sample's left*.jpg or right*.jpg in a directory of their own (the sample keeps both
+// in one), turned 90 degrees clockwise when `turned` (the pair then one above the other).
+std::string sample_images(const TempDir& tmp, const std::string& side, bool turned) {
+  const std::string dir = tmp.subdir(side + (turned ? "_turned" : "_images"));
+  for (const auto& entry : fs::directory_iterator(kImages)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(side, 0) != 0 || entry.path().extension() != ".jpg") continue;
+    if (!turned) {
+      fs::copy_file(entry.path(), dir + "/" + name);
+      continue;
+    }
+    cv::Mat image = cv::imread(entry.path().string(), cv::IMREAD_UNCHANGED), out;
+    cv::rotate(image, out, cv::ROTATE_90_CLOCKWISE);
+    EXPECT_TRUE(cv::imwrite(dir + "/" + name, out));
+  }
+  return dir;
+}
+
+// Corner files turned as the images are: (u, v) of a W x H image -> (H - 1 - v, u).
+std::string turned_corners(const TempDir& tmp, const std::string& from, const std::string& side) {
+  const std::string dir = tmp.subdir(side + "_corners");
+  for (const auto& entry : fs::directory_iterator(from)) {
+    std::istringstream in(testing::read_text(entry.path().string()));
+    std::string line, text;
+    std::getline(in, line);
+    text = line + "\n";
+    while (std::getline(in, line)) {
+      int row = 0, col = 0;
+      double u = 0, v = 0;
+      EXPECT_EQ(std::sscanf(line.c_str(), "%d,%d,%lf,%lf", &row, &col, &u, &v), 4);
+      text += std::to_string(row) + "," + std::to_string(col) + "," + testing::exact(479.0 - v) + "," +
+              testing::exact(u) + "\n";
+    }
+    testing::write_text(dir + "/" + entry.path().filename().string(), text);
+  }
+  return dir;
+}
+
+// "RMS 0.1234 px" of the summary's rectification error line.
+double rectification_rms(const std::string& out) {
+  const size_t at = out.find("RMS ", out.find("Rectification error"));
+  return at == std::string::npos ? 1e9 : std::stod(out.substr(at + 4));
+}
+
+TEST(RigAppTest, RectifiesTheStereoSampleBelowHalfAPixel) {
+  TempDir tmp;
+  const std::string rig = tmp.file("rig.json"), yaml = tmp.file("stereo.yaml");
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, kRight, {"-o", rig, "-q"})).exit_code, 0);
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, kRight, {"-o", yaml, "-q"})).exit_code, 0);
+  const std::string left = sample_images(tmp, "left", false), right = sample_images(tmp, "right", false);
+  for (const std::string& calibration : {rig, yaml}) {
+    const std::string out = tmp.file("rectified");
+    const RunResult r = run_app(tmp, {"rectify", "--calibration", calibration, "--images", "left=" + left,
+                                      "--images", "right=" + right, "--out", out, "--pattern", "9x6"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_THAT(r.out, HasSubstr("rectified 13 pairs"));
+    EXPECT_THAT(r.out, HasSubstr("(horizontal rig)"));
+    EXPECT_THAT(r.out, HasSubstr("vertical disparity of 702 corners in 13 pairs"));
+    EXPECT_LT(rectification_rms(r.out), 0.5) << r.out;
+    EXPECT_TRUE(fs::exists(out + "/left/left01.jpg"));
+    EXPECT_TRUE(fs::exists(out + "/right/right14.jpg"));
+    fs::remove_all(out);
+  }
+}
+
+TEST(RigAppTest, RectifiesAVerticalRig) {
+  TempDir tmp;
+  const std::string rig = tmp.file("rig.json");
+  const std::string top = turned_corners(tmp, kLeft, "left"), bottom = turned_corners(tmp, kRight, "right");
+  const RunResult calibrated = run_app(tmp, {"rig", "--corners", "left=" + top, "--corners", "right=" + bottom,
+                                             "--square", "25", "--image-size", "480x640", "-o", rig, "-q"});
+  ASSERT_EQ(calibrated.exit_code, 0) << calibrated.err;
+  const std::string left = sample_images(tmp, "left", true), right = sample_images(tmp, "right", true);
+  const RunResult r = run_app(tmp, {"rectify", "--calibration", rig, "--images", "left=" + left, "--images",
+                                    "right=" + right, "--out", tmp.file("out"), "--pattern", "6x9"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("(vertical rig)"));
+  EXPECT_THAT(r.out, HasSubstr("horizontal disparity of"));
+  EXPECT_LT(rectification_rms(r.out), 0.5) << r.out;
+}
+
+TEST(RigAppTest, RectifyBadInput) {
+  TempDir tmp;
+  const std::string rig = tmp.file("rig.json");
+  ASSERT_EQ(run_app(tmp, stereo_args(kLeft, kRight, {"-o", rig, "-q"})).exit_code, 0);
+  const std::string left = sample_images(tmp, "left", false), right = sample_images(tmp, "right", false);
+  const std::string out = tmp.file("out");
+  // The names of the rig's cameras, in order.
+  RunResult r = run_app(tmp, {"rectify", "--calibration", rig, "--images", "right=" + right, "--images",
+                              "left=" + left, "--out", out});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, StartsWith("calib_app: error: " + rig + ": the rig's cameras are left and right"));
+  // A calibration that is not a rig.
+  testing::write_text(tmp.file("bad.json"), "{\"model\": \"kb4\"}");
+  r = run_app(tmp, {"rectify", "--calibration", tmp.file("bad.json"), "--images", "left=" + left, "--images",
+                    "right=" + right, "--out", out});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_THAT(r.err, StartsWith("calib_app: error: " + tmp.file("bad.json") + ": not a rig file"));
+  // One camera only.
+  r = run_app(tmp, {"rectify", "--calibration", rig, "--images", "left=" + left, "--out", out});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(fs::exists(out));
 }
 
 }  // namespace

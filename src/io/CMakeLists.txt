@@ -4,6 +4,8 @@ add_library(camcalib_io
   corner_io.cc
   result_io.cc
   rig_io.cc
+  rectify.cc
+  rig_report.cc
   file_util.cc
   detect.cc
   undistort.cc

@@ -1,0 +1,27 @@
+// The report of a rig calibration (calib_app rig --report DIR): the rig seen from above
+// with every camera and board, the frame-camera visibility matrix, and each camera's own
+// report (report.h: residuals, per-view RMS, coverage, distortion, ...) in DIR/NAME/.
+#pragma once
+
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "camcalib/io/io_error.h"
+#include "camcalib/rig.h"
+
+namespace camcalib {
+
+/// The reference frame seen from above (X to the right, Z, the reference camera's depth,
+/// up): each camera's centre and viewing direction, named, and each frame's board.
+cv::Mat draw_rig_from_above(const RigResult& result);
+/// Frames (columns) by cameras (rows): green where the camera's view of the frame was
+/// used, red where it was skipped, white where the camera did not see the frame.
+cv::Mat draw_visibility(const RigObservations& rig, const RigResult& result);
+
+/// Writes rig.png, visibility.png, index.html and DIR/NAME/ per camera, all into a
+/// temporary directory renamed to `dir` at the end (an existing report there is replaced;
+/// a failure leaves none). Needs a successful result.
+IoStatus write_rig_report(const std::string& dir, const RigObservations& rig, const RigResult& result);
+
+}  // namespace camcalib
