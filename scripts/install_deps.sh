@@ -37,16 +37,22 @@ fi
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 samples_dir="$repo_root/third_party/opencv-samples"
 sample_names=(left01 left02 left03 left04 left05 left06 left07 left08 left09
-              left11 left12 left13 left14
-              right01 right02 right03 right04 right05 right06 right07 right08 right09
-              right11 right12 right13 right14)
+              left11 left12 left13 left14)
+# The stereo sample's right camera, in a directory of its own: opencv-samples/ is the
+# left camera's image directory for the tests that calibrate from it.
+stereo_dir="$repo_root/third_party/opencv-stereo"
+right_names=(right01 right02 right03 right04 right05 right06 right07 right08 right09
+             right11 right12 right13 right14)
 
 samples_present() {
   local n
   for n in "${sample_names[@]}"; do
     [ -s "$samples_dir/$n.jpg" ] || return 1
   done
-  [ -s "$samples_dir/stereo_calib.xml" ] || return 1
+  for n in "${right_names[@]}"; do
+    [ -s "$stereo_dir/$n.jpg" ] || return 1
+  done
+  [ -s "$stereo_dir/stereo_calib.xml" ] || return 1
 }
 
 if ! samples_present; then
@@ -70,16 +76,20 @@ if ! samples_present; then
       './usr/share/doc/opencv-doc/examples/data/right[0-9][0-9].jpg*' \
       './usr/share/doc/opencv-doc/examples/data/stereo_calib.xml*'
   data="$tmp/root/usr/share/doc/opencv-doc/examples/data"
-  mkdir -p "$samples_dir"
+  mkdir -p "$samples_dir" "$stereo_dir"
   for f in "$data"/*; do
+    case "$(basename "$f")" in
+      right*|stereo_calib*) dest="$stereo_dir" ;;
+      *) dest="$samples_dir" ;;
+    esac
     case "$f" in
-      *.gz) gzip -dc "$f" > "$samples_dir/$(basename "${f%.gz}")" ;;
-      *) cp "$f" "$samples_dir/" ;;
+      *.gz) gzip -dc "$f" > "$dest/$(basename "${f%.gz}")" ;;
+      *) cp "$f" "$dest/" ;;
     esac
   done
   if ! samples_present; then
     echo "install_deps.sh: opencv-doc did not provide ${sample_names[*]} (.jpg)" >&2
     exit 1
   fi
-  echo "install_deps.sh: OpenCV sample images in $samples_dir"
+  echo "install_deps.sh: OpenCV sample images in $samples_dir and $stereo_dir"
 fi

@@ -302,13 +302,14 @@ TEST(RigAppTest, StereoFormatsNeedTwoCameras) {
                  2, "--format opencv holds a stereo pair");
 }
 
-const std::string kImages = std::string(CAMCALIB_SOURCE_DIR) + "/third_party/opencv-samples";
+// scripts/install_deps.sh: left*.jpg in opencv-samples/, right*.jpg in opencv-stereo/.
+const std::string kLeftImages = std::string(CAMCALIB_SOURCE_DIR) + "/third_party/opencv-samples";
+const std::string kRightImages = std::string(CAMCALIB_SOURCE_DIR) + "/third_party/opencv-stereo";
 
-// The sample's left*.jpg or right*.jpg in a directory of their own (the sample keeps both
-// in one), turned 90 degrees clockwise when `turned` (the pair then one above the other).
+// The sample's left*.jpg or right*.jpg copied into a directory, turned 90 degrees clockwise when `turned` (the pair then one above the other).
 std::string sample_images(const TempDir& tmp, const std::string& side, bool turned) {
   const std::string dir = tmp.subdir(side + (turned ? "_turned" : "_images"));
-  for (const auto& entry : fs::directory_iterator(kImages)) {
+  for (const auto& entry : fs::directory_iterator(side == "left" ? kLeftImages : kRightImages)) {
     const std::string name = entry.path().filename().string();
     if (name.rfind(side, 0) != 0 || entry.path().extension() != ".jpg") continue;
     if (!turned) {
