@@ -38,6 +38,7 @@
 
 #include "camcalib/calibrate.h"
 #include "camcalib/io/corner_io.h"
+#include "camcalib/io/charuco.h"
 #include "camcalib/io/detect.h"
 #include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
@@ -118,6 +119,8 @@ struct AppOptions {
   cv::Size pattern;  // (cols, rows) inner corners, with --images.
   ChessboardDetector detector = ChessboardDetector::kAuto;
   std::uint64_t max_pixels = 100'000'000;  // --max-pixels.
+  // --target charuco: the board (--pattern in squares, --marker, --dictionary).
+  std::optional<CharucoBoard> charuco;
   std::string save_corners_dir;
   std::string report_dir;
   double square = 1.0;
@@ -272,12 +275,43 @@ CalibrationOptions calibration_options(const AppOptions& options);
 // calib_app calibrate).
 struct CalibrateFlags {
   std::string pattern;
+  std::string target = "chessboard";
+  double marker = 0.0;
+  std::string dictionary = "DICT_5X5_100";
   std::string detector;  // Empty: not given (auto).
   std::string image_size;
   std::string format;
   std::string model;  // Empty: not given (pinhole-radtan, or an initial guess's model).
   std::vector<CLI::Option*> options;  // Every calibration option, of every command.
 };
+
+// --target, --marker, --dictionary (with --images and --pattern parsed): the ChArUco board
+// of --target charuco; an error message for flags that do not fit together.
+template <typename Given>
+std::optional<std::string> parse_target(const CalibrateFlags& flags, const Given& given,
+                                        AppOptions* options) {
+  if (flags.target != "charuco") {
+    for (const char* flag : {"--marker", "--dictionary"}) {
+      if (given(flag)) return std::string(flag) + " goes with --target charuco";
+    }
+    return std::nullopt;
+  }
+  if (!given("--marker")) {
+    return std::string("--target charuco needs --marker SIZE, the side of a marker in the unit "
+                       "of --square");
+  }
+  if (options->detector != ChessboardDetector::kAuto && given("--detector")) {
+    return std::string("--detector goes with --target chessboard");
+  }
+  CharucoBoard board;
+  board.squares_x = options->pattern.width;
+  board.squares_y = options->pattern.height;
+  board.marker = flags.marker / options->square;
+  board.dictionary = flags.dictionary;
+  if (const std::optional<std::string> why = check_charuco_board(board)) return "--target charuco: " + *why;
+  options->charuco = board;
+  return std::nullopt;
+}
 
 // The calibration flags, on `app` (calib_app itself and calib_app calibrate).
 void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* flags) {
@@ -320,6 +354,24 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
                    ? std::string()
                    : "'" + text + "' is not auto, sb or classic";
       });
+  app->add_option("--target", flags->target,
+                  "With --images: the board, a chessboard (--pattern counts inner corners) "
+                  "or an OpenCV ChArUco board (--pattern counts squares, as "
+                  "cv::aruco::CharucoBoard does; needs --marker; partial views are used)")
+      ->type_name("chessboard|charuco")
+      ->capture_default_str()
+      ->group(input)
+      ->check(CLI::IsMember({"chessboard", "charuco"}));
+  app->add_option("--marker", flags->marker,
+                  "With --target charuco: the side of a marker, in the unit of --square "
+                  "(smaller than it)")
+      ->type_name("SIZE")
+      ->group(input);
+  app->add_option("--dictionary", flags->dictionary,
+                  "With --target charuco: the markers' cv::aruco dictionary")
+      ->type_name("DICT_...")
+      ->capture_default_str()
+      ->group(input);
   app->add_option("--max-pixels", options->max_pixels,
                   "With --images: skip (with a warning) images of more pixels than this "
                   "(width x height), refused from the file's header before they are decoded")
@@ -678,7 +730,8 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
     return usage_error("--corners and --images are two sources of the views: give one");
   }
   if (!options->from_images()) {
-    for (const char* flag : {"--pattern", "--detector", "--save-corners", "--max-pixels"}) {
+    for (const char* flag : {"--pattern", "--detector", "--save-corners", "--max-pixels", "--target",
+                             "--marker", "--dictionary"}) {
       if (given(flag)) return usage_error(std::string(flag) + " goes with --images DIR");
     }
   } else if (flags.pattern.empty()) {
@@ -686,6 +739,9 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                        "(e.g. 9x6 for a board of 10 x 7 squares)");
   } else {
     parse_pattern(flags.pattern, &options->pattern);
+    if (const std::optional<std::string> error = parse_target(flags, given, options)) {
+      return usage_error(*error);
+    }
     options->detector = flags.detector == "sb"        ? ChessboardDetector::kSectorBased
                         : flags.detector == "classic" ? ChessboardDetector::kClassic
                                                       : ChessboardDetector::kAuto;
@@ -921,6 +977,7 @@ InputViews load_image_views(const AppOptions& options) {
   detect_options.detector = options.detector;
   detect_options.num_threads = options.threads;
   detect_options.max_pixels = options.max_pixels;
+  detect_options.charuco = options.charuco;
   ProgressDisplay progress("detect", !options.quiet);
   detect_options.progress = [&](const DetectProgress& p) {
     progress.update(p, p.found ? "board found" : "no board");
@@ -937,8 +994,9 @@ InputViews load_image_views(const AppOptions& options) {
   input.image_files = std::move(found.files);
   input.image_width = found.image_width;
   input.image_height = found.image_height;
-  input.board_cols = options.pattern.width;
-  input.board_rows = options.pattern.height;
+  // A ChArUco board's views are partial, in the point format: no grid.
+  input.board_cols = options.charuco ? 0 : options.pattern.width;
+  input.board_rows = options.charuco ? 0 : options.pattern.height;
   input.errors = std::move(found.errors);
   input.warnings = std::move(found.warnings);
   input.num_images = found.num_images;
@@ -950,6 +1008,15 @@ InputViews load_image_views(const AppOptions& options) {
   int classic = 0;
   for (const DetectedCorners& c : input.corners) classic += c.detector == ChessboardDetector::kClassic;
   std::ostringstream line;
+  if (options.charuco) {
+    std::size_t corners = 0;
+    for (const DetectedCorners& c : input.corners) corners += c.pixels.size();
+    line << "Detection: ChArUco board of " << options.pattern.width << " x " << options.pattern.height
+         << " squares (" << options.charuco->dictionary << ") in " << input.corners.size() << " of "
+         << found.num_images << " images, " << corners << " corners, " << format("%.2f s", found.seconds);
+    input.detection = line.str();
+    return input;
+  }
   line << "Detection: boards of " << options.pattern.width << " x " << options.pattern.height
        << " inner corners in " << input.corners.size() << " of " << found.num_images
        << " images (" << input.corners.size() - classic << " sb, " << classic << " classic; "
@@ -1213,7 +1280,92 @@ int run_undistort(const UndistortAppOptions& options) {
   return kExitSuccess;
 }
 
+// ---- calib_app board ---------------------------------------------------------------
+
+// "calib_app board": a PNG of a target to print, at a stated size (docs/calib_app.md).
+// Parsed on its own, before the other commands: it shares no flag with them.
+int run_board(int argc, char** argv) {
+  CLI::App app{"Writes a picture of a calibration target to print: a PNG whose pixels are\n"
+               "--dpi per inch (its pHYs chunk says so), so that printed at 100% the squares\n"
+               "are --square millimetres.",
+               "calib_app board"};
+  std::string target = "chessboard", pattern_text, dictionary = "DICT_5X5_100", out;
+  double square_mm = 30.0, marker_mm = 0.0, margin_squares = 1.0, dpi = 300.0;
+  app.add_option("--target", target, "chessboard or charuco")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"chessboard", "charuco"}));
+  app.add_option("--pattern", pattern_text,
+                 "Required. chessboard: inner corners COLSxROWS (9x6: 10 x 7 squares); "
+                 "charuco: squares COLSxROWS (11x8), as cv::aruco::CharucoBoard counts them")
+      ->required();
+  app.add_option("--square", square_mm, "Side of a square, millimetres")->capture_default_str()->check(CLI::Range(1.0, 1000.0));
+  app.add_option("--marker", marker_mm, "charuco: side of a marker, millimetres (required)");
+  app.add_option("--dictionary", dictionary, "charuco: the markers' cv::aruco dictionary")->capture_default_str();
+  app.add_option("--margin", margin_squares, "White margin on each side, in squares")->capture_default_str()->check(CLI::Range(0.0, 10.0));
+  app.add_option("--dpi", dpi, "Pixels per inch of the PNG")->capture_default_str()->check(CLI::Range(10.0, 2400.0));
+  app.add_option("--out", out, "Required: the PNG file to write")->required();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    print_error(e.what());
+    std::cerr << "Run 'calib_app board --help' for the options.\n";
+    return kExitUsage;
+  }
+  cv::Size pattern;
+  if (!parse_pattern(pattern_text, &pattern)) {
+    print_error("--pattern '" + pattern_text + "' is not COLSxROWS, each at least 3");
+    return kExitUsage;
+  }
+  const int px = static_cast<int>(std::lround(square_mm / 25.4 * dpi));
+  const int margin = static_cast<int>(std::lround(margin_squares * px));
+  cv::Mat picture;
+  std::string what;
+  if (target == "charuco") {
+    if (!(marker_mm > 0.0)) {
+      print_error("--target charuco needs --marker MM, the side of a marker");
+      return kExitUsage;
+    }
+    CharucoBoard board;
+    board.squares_x = pattern.width;
+    board.squares_y = pattern.height;
+    board.marker = marker_mm / square_mm;
+    board.dictionary = dictionary;
+    if (const std::optional<std::string> why = check_charuco_board(board)) {
+      print_error("--target charuco: " + *why);
+      return kExitUsage;
+    }
+    picture = draw_charuco_board(board, px, margin);
+    what = "ChArUco board of " + std::to_string(pattern.width) + " x " + std::to_string(pattern.height) +
+           " squares (" + dictionary + ")";
+  } else {
+    if (marker_mm != 0.0) {
+      print_error("--marker goes with --target charuco");
+      return kExitUsage;
+    }
+    picture = draw_chessboard(pattern, px, margin);
+    what = "chessboard of " + std::to_string(pattern.width) + " x " + std::to_string(pattern.height) +
+           " inner corners";
+  }
+  if (picture.empty() || px < 8) {
+    print_error("the board cannot be drawn at " + format("%g", dpi) + " dpi (squares of " +
+                std::to_string(px) + " px; at least 8)");
+    return kExitUsage;
+  }
+  const IoStatus status = write_board_png(out, picture, dpi);
+  if (!status.ok()) {
+    print_error(status.error->to_string());
+    return kExitInput;
+  }
+  std::cout << "Wrote " << out << ": " << what << ", squares of " << format("%g", square_mm)
+            << " mm (" << px << " px at " << format("%g", dpi) << " dpi), " << picture.cols << " x "
+            << picture.rows << " px = " << format("%.1f", picture.cols / dpi * 25.4) << " x "
+            << format("%.1f", picture.rows / dpi * 25.4) << " mm; print at 100% (no scaling)\n";
+  return kExitSuccess;
+}
+
 int run(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == "board") return run_board(argc - 1, argv + 1);
   AppOptions options;
   UndistortAppOptions undistort_options;
   bool undistort = false;

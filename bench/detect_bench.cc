@@ -2,7 +2,11 @@
 // corners, per resolution: boards found, time per image on one core, and the corners' RMS
 // error, bias (the length of the mean error vector) and largest error against the truth.
 //
-//   detect_bench [--write DIR]   (DIR: the rendered images as PNG, DIR/WxH/viewN.png, and
+//   detect_bench [--sb-12mp] [--write DIR]
+//                                (--sweep-window: the auto detector with refinement
+//                                 windows of 0.1 to 0.4 of the corner spacing;
+//                                 --sb-12mp: also the sector-based detector at 12
+//                                 megapixels, minutes; DIR: the rendered images as PNG, DIR/WxH/viewN.png, and
 //                                 the true corners as point files, for calib_app and
 //                                 mrgingham on the same images)
 //
@@ -70,8 +74,12 @@ std::vector<SE3> make_poses(const testing::Chessboard& board) {
 
 int main(int argc, char** argv) {
   std::string write_dir;
+  bool full_sb = false;
+  std::vector<double> fractions = {0.4};
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--write" && i + 1 < argc) write_dir = argv[++i];
+    if (std::string(argv[i]) == "--sb-12mp") full_sb = true;
+    if (std::string(argv[i]) == "--sweep-window") fractions = {0.1, 0.2, 0.3, 0.4};
   }
   cv::setNumThreads(1);
   const testing::Chessboard board;  // 9 x 6 inner corners, square 1
@@ -111,9 +119,20 @@ int main(int argc, char** argv) {
         }
       }
     }
+    for (const double fraction : fractions)
     for (const ChessboardDetector detector : detectors) {
+      if (fraction != fractions.back() && detector != ChessboardDetector::kAuto) continue;
       DetectOptions options;
       options.detector = detector;
+      options.refine_window_fraction = fraction;
+      if (detector == ChessboardDetector::kSectorBased && size.area() > 4'000'000 && !full_sb) {
+        std::printf("| %d x %d | sb | (--sb-12mp: about 40 s per image) | | | | |\n", size.width, size.height);
+        continue;
+      }
+      {  // Warm-up: OpenCV's first call allocates.
+        DetectedCorners warm;
+        detect_chessboard(views[0].image, pattern, &warm, options);
+      }
       Stats stats;
       for (const testing::RenderedView& view : views) {
         ++stats.tried;
@@ -134,8 +153,10 @@ int main(int argc, char** argv) {
         }
       }
       const double n = std::max(1, stats.corners);
+      std::string name = detector_name(detector);
+      if (fractions.size() > 1 && detector == ChessboardDetector::kAuto) name += " (window " + std::to_string(fraction).substr(0, 3) + ")";
       std::printf("| %d x %d | %s | %d of %d | %.3f | %.4f | %.4f | %.3f |\n", size.width,
-                  size.height, detector_name(detector), stats.found, stats.tried,
+                  size.height, name.c_str(), stats.found, stats.tried,
                   stats.seconds / stats.tried, std::sqrt(stats.ssr / n), (stats.sum / n).norm(),
                   stats.worst);
       std::fflush(stdout);

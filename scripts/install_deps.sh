@@ -8,7 +8,7 @@ PACKAGES=(
   cmake g++ make pkg-config
   libeigen3-dev libceres-dev libopencv-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libjpeg-dev libpng-dev
+  libcli11-dev nlohmann-json3-dev libjpeg-dev libpng-dev libopencv-contrib-dev
 )
 
 missing=()

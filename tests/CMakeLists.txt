@@ -68,6 +68,11 @@ if(CAMCALIB_BUILD_IO)
                       LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
     target_compile_definitions(hostile_image_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
     add_dependencies(hostile_image_test calib_app)
+    # ChArUco boards (issue 12): partial views, calib_app --target charuco.
+    camcalib_add_test(charuco_test SOURCES charuco_test.cc
+                      LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+    target_compile_definitions(charuco_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
+    add_dependencies(charuco_test calib_app)
   endif()
 endif()
 

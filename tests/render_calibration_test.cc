@@ -34,6 +34,7 @@
 // mirrored (pipeline/initialise.cc, pose_from_bearings); now it is within 1.5 sigma at
 // both fields of view, and its projections within 0.08 px.)
 #include <algorithm>
+#include <optional>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -207,6 +208,9 @@ Outcome run_case(const Case& c) {
       ++out.skipped;
       continue;
     }
+    // The check of detections (detect.h) accepts every view, fisheye at 190 degrees too.
+    const std::optional<std::string> why = check_detection(found);
+    EXPECT_FALSE(why.has_value()) << c.name << " view " << v << ": " << *why;
     std::vector<Eigen::Vector2d> aligned;
     const double rms = testing::align_to_truth(found.pixels, rendered.corners, board.rows,
                                                board.cols, &aligned);

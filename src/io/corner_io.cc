@@ -482,4 +482,25 @@ IoStatus write_grid_corner_file(const std::string& path, int rows, int cols,
   return detail::write_file_atomically(path, text);
 }
 
+IoStatus write_point_corner_file(const std::string& path, const View& view) {
+  const CornerReadLimits limits;
+  if (view.board_points.size() != view.image_points.size()) {
+    return IoStatus::failure(path, 0, "the view has " + std::to_string(view.board_points.size()) +
+                                          " board points but " +
+                                          std::to_string(view.image_points.size()) + " pixels");
+  }
+  std::string text = "# X Y u v\n";
+  for (std::size_t i = 0; i < view.board_points.size(); ++i) {
+    const Eigen::Vector2d& X = view.board_points[i];
+    const Eigen::Vector2d& u = view.image_points[i];
+    if (!X.allFinite() || !u.allFinite() || X.cwiseAbs().maxCoeff() > limits.max_abs_value ||
+        u.cwiseAbs().maxCoeff() > limits.max_abs_value) {
+      return IoStatus::failure(path, 0, "point " + std::to_string(i) + " is not finite or absurd");
+    }
+    text += detail::format_double(X.x()) + ' ' + detail::format_double(X.y()) + ' ' +
+            detail::format_double(u.x()) + ' ' + detail::format_double(u.y()) + '\n';
+  }
+  return detail::write_file_atomically(path, text);
+}
+
 }  // namespace camcalib

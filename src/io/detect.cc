@@ -20,10 +20,11 @@
 #include <thread>
 #include <utility>
 
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>  // The IMREAD_* flags; the functions via image_codecs.h.
 
+#include "camcalib/io/charuco.h"
 #include "file_util.h"
 #include "image_codecs.h"
 #include "image_read.h"
@@ -142,15 +143,21 @@ bool fit_homography(const std::vector<Eigen::Vector2d>& board, const std::vector
     return T;
   };
   const Eigen::Matrix3d Tb = normaliser(board), Tp = normaliser(pixels);
-  Eigen::MatrixXd A(2 * n, 9);
+  // The smallest eigenvector of A^T A (9 x 9) rather than an SVD of A (2n x 9): the
+  // normalisation keeps it well conditioned, and it is ten times faster.
+  Eigen::Matrix<double, 9, 9> AtA = Eigen::Matrix<double, 9, 9>::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d X = Tb * board[i].homogeneous();
     const Eigen::Vector3d u = Tp * pixels[i].homogeneous();
-    A.row(2 * i) << X.transpose(), Eigen::RowVector3d::Zero(), -u.x() * X.transpose();
-    A.row(2 * i + 1) << Eigen::RowVector3d::Zero(), X.transpose(), -u.y() * X.transpose();
+    Eigen::Matrix<double, 9, 1> a, b;
+    a << X, Eigen::Vector3d::Zero(), -u.x() * X;
+    b << Eigen::Vector3d::Zero(), X, -u.y() * X;
+    AtA.selfadjointView<Eigen::Lower>().rankUpdate(a);
+    AtA.selfadjointView<Eigen::Lower>().rankUpdate(b);
   }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
-  const Eigen::VectorXd h = svd.matrixV().col(8);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eigen(AtA);
+  if (eigen.info() != Eigen::Success) return false;
+  const Eigen::Matrix<double, 9, 1> h = eigen.eigenvectors().col(0);
   Eigen::Matrix3d Hn;
   Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
   *H = Tp.inverse() * Hn * Tb;
@@ -183,6 +190,13 @@ ImageOutcome process_image(const std::string& path, const std::string& name, cv:
   outcome.width = gray.cols;
   outcome.height = gray.rows;
   outcome.state = ImageOutcome::kNoBoard;
+  if (options.charuco) {
+    if (detect_charuco(gray, *options.charuco, &outcome.corners)) {
+      outcome.corners.name = name;
+      outcome.state = ImageOutcome::kFound;
+    }
+    return outcome;
+  }
   if (detect_chessboard(gray, pattern, &outcome.corners, options)) {
     outcome.corners.name = name;
     outcome.state = ImageOutcome::kFound;
@@ -374,6 +388,13 @@ std::optional<std::string> check_detection(const DetectedCorners& c, double tole
 View to_view(const DetectedCorners& corners, double square) {
   View view;
   view.name = corners.name;
+  if (!corners.board_points.empty()) {
+    for (std::size_t i = 0; i < corners.board_points.size() && i < corners.pixels.size(); ++i) {
+      view.board_points.push_back(corners.board_points[i] * square);
+      view.image_points.push_back(corners.pixels[i]);
+    }
+    return view;
+  }
   view.board_points.reserve(corners.pixels.size());
   view.image_points.reserve(corners.pixels.size());
   for (int row = 0; row < corners.rows; ++row) {
@@ -483,7 +504,7 @@ bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& opt
     p.x = (p.x + 0.5f) * static_cast<float>(factor) - 0.5f;
     p.y = (p.y + 0.5f) * static_cast<float>(factor) - 0.5f;
   }
-  const int half = std::clamp(static_cast<int>(0.4 * spacing * factor), 2, 100);
+  const int half = std::clamp(static_cast<int>(options.refine_window_fraction * spacing * factor), 2, 100);
   if (gray.cols >= 2 * half + 5 && gray.rows >= 2 * half + 5) {
     cv::cornerSubPix(gray, *points, cv::Size(half, half), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
@@ -621,9 +642,13 @@ class DetectRun {
       }
       if (o.state == ImageOutcome::kNoBoard) {
         ++result.num_without_board;
-        result.warnings.push_back({paths[i], 0,
-                                   "no complete chessboard of " + pattern_text(pattern) +
-                                       " inner corners found; skipped"});
+        result.warnings.push_back(
+            {paths[i], 0,
+             options.charuco ? "no corners of the ChArUco board of " + pattern_text(pattern) +
+                                   " squares found (at least " +
+                                   std::to_string(options.charuco->min_corners) + "); skipped"
+                             : "no complete chessboard of " + pattern_text(pattern) +
+                                   " inner corners found; skipped"});
         continue;
       }
       result.views.push_back(to_view(o.corners, square));
@@ -637,6 +662,12 @@ class DetectRun {
                                "none of the " + std::to_string(names.size()) +
                                    " image files can be read" + why});
       result.image_width = result.image_height = 0;
+    } else if (result.errors.empty() && result.views.empty() && options.charuco) {
+      result.errors.push_back({source, 0,
+                               "no image holds corners of the ChArUco board of " +
+                                   pattern_text(pattern) + " squares (" +
+                                   options.charuco->dictionary + "): check --pattern, "
+                                   "--marker and --dictionary"});
     } else if (result.errors.empty() && result.views.empty()) {
       result.errors.push_back(
           {source, 0,
@@ -764,7 +795,9 @@ std::vector<IoError> write_corner_files(const std::string& out_dir,
   }
   for (const DetectedCorners& c : corners) {
     const std::string path = (fs::path(out_dir) / corner_file_name(c.name)).string();
-    IoStatus status = write_grid_corner_file(path, c.rows, c.cols, to_grid_corners(c));
+    IoStatus status = c.board_points.empty()
+                          ? write_grid_corner_file(path, c.rows, c.cols, to_grid_corners(c))
+                          : write_point_corner_file(path, to_view(c, 1.0));
     if (!status.ok()) errors.push_back(*status.error);
   }
   return errors;

@@ -137,13 +137,18 @@ class ChessboardRenderer {
   const Camera& camera() const { return camera_; }
 
   /// `board` at `T_cam_board`, with noise of seed `seed` (see the file comment).
-  RenderedView render(const SE3& T_cam_board, const Chessboard& board, unsigned seed) const {
+  /// `texture` (CV_32FC1), when given, replaces the chessboard's: it must cover the same
+  /// area at the same px_per_square (a ChArUco board of (cols + 1) x (rows + 1) squares
+  /// drawn with a margin of margin_squares squares, for example).
+  RenderedView render(const SE3& T_cam_board, const Chessboard& board, unsigned seed,
+                      const cv::Mat* texture_override = nullptr) const {
     const int s = samples_;
     const double n = options_.px_per_square;
     const double margin = board.margin_squares;
     // The texture's smallest x and y.
     const double x0 = -(1.0 + margin) * board.square;
-    const cv::Mat texture = make_chessboard_texture(board, options_);
+    const cv::Mat texture =
+        texture_override != nullptr ? *texture_override : make_chessboard_texture(board, options_);
 
     // Only the samples near the board's image need intersecting: the bounding box of the
     // projections of a dense grid over the textured area, grown by the largest step

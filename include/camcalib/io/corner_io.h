@@ -126,4 +126,9 @@ struct GridCorner {
 IoStatus write_grid_corner_file(const std::string& path, int rows, int cols,
                                 const std::vector<GridCorner>& corners);
 
+/// Writes a point-format corner file ("# X Y u v" then one "X Y u v" line per point, each
+/// number the shortest decimal that reads back to the same double), atomically. Refuses
+/// non-finite or absurd numbers and mismatched sizes.
+IoStatus write_point_corner_file(const std::string& path, const View& view);
+
 }  // namespace camcalib

@@ -69,7 +69,21 @@ struct DetectProgress {
   double eta_seconds = 0.0;
 };
 
+/// A ChArUco board as cv::aruco::CharucoBoard::create() makes it (charuco.h).
+struct CharucoBoard {
+  int squares_x = 11;  ///< Squares along the board's x axis (OpenCV's squaresX).
+  int squares_y = 8;   ///< Squares along y.
+  double marker = 0.75;  ///< Marker side as a fraction of the square side, in (0, 1).
+  std::string dictionary = "DICT_5X5_100";  ///< A cv::aruco predefined dictionary.
+  /// Views with fewer corners are taken as holding no board.
+  int min_corners = 6;
+};
+
 struct DetectOptions {
+  /// Detect this ChArUco board (charuco.h: detect_charuco(), partial views) instead of a
+  /// chessboard; the pattern of detect_corners_in_dir() is then its squares, and the
+  /// views are not checked by check_detection() (they have no full grid).
+  std::optional<CharucoBoard> charuco;
   ChessboardDetector detector = ChessboardDetector::kAuto;
   /// cornerSubPix of the classic detector: winSize is the *half* side of the search
   /// window (11 -> 23 x 23 pixels, OpenCV's sample value); zeroZone is (-1, -1); stop
@@ -77,6 +91,9 @@ struct DetectOptions {
   int subpix_half_window = 11;
   int subpix_max_iterations = 30;
   double subpix_epsilon = 0.001;
+  /// The auto detector's refinement at full resolution (images reduced for the search):
+  /// cv::cornerSubPix's half window as a fraction of the smallest corner spacing.
+  double refine_window_fraction = 0.4;
   /// Renumber each detection to the canonical orientation described in the file comment.
   bool normalise_orientation = true;
   /// Images of more pixels are skipped with a warning, refused from their header before
@@ -110,6 +127,11 @@ struct DetectedCorners {
   /// False when the squares' colours could not be told apart, so that the 180-degree
   /// ambiguity was left as the detector returned it.
   bool origin_fixed = false;
+  /// A target without a full grid (ChArUco, charuco.h): rows = cols = 0, and each pixel
+  /// has its corner id and board point (in squares) here, parallel to `pixels`. Empty for
+  /// a chessboard, whose board points follow from rows and cols.
+  std::vector<int> ids;
+  std::vector<Eigen::Vector2d> board_points;
 };
 
 /// True when a chessboard of `pattern` = (cols, rows) inner corners looks the same turned
@@ -204,8 +226,9 @@ bool is_image_file_name(const std::string& name);
 /// ("left01.jpg" -> "left01.txt").
 std::string corner_file_name(const std::string& image_name);
 
-/// Writes one grid corner file per detection into `out_dir` (created if missing), named
-/// by corner_file_name(). Returns one error per file that could not be written, and an
+/// Writes one corner file per detection into `out_dir` (created if missing), named by
+/// corner_file_name(): the grid format for a chessboard, the point format (X Y u v, in
+/// squares) for a detection with board_points (ChArUco). Returns one error per file that could not be written, and an
 /// error (writing nothing) when two images would share a corner-file name.
 std::vector<IoError> write_corner_files(const std::string& out_dir,
                                         const std::vector<DetectedCorners>& corners);
