@@ -43,7 +43,9 @@
 #include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
 #include "camcalib/io/undistort_dir.h"
+#include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
+#include "rig_command.h"
 
 namespace {
 
@@ -660,7 +662,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   app.set_version_flag("--version", std::string(kProgram) + " " + kVersion);
   app.footer(calibrate_footer() +
              "Each sub-command has its own --help: calib_app calibrate --help,\n"
-             "calib_app undistort --help.\n");
+             "calib_app undistort --help, calib_app rig --help (a rig of cameras).\n");
   CalibrateFlags flags;
   add_calibrate_options(&app, options, &flags);
   CLI::App* calibrate_cmd = app.add_subcommand(
@@ -1055,6 +1057,9 @@ const char* hint_for(Status status) {
     case Status::kNoConvergence:
       return "check the corner files for mismatched points, or estimate less "
              "(--distortion k1,k2)";
+    case Status::kDisconnectedCameras:
+      return "take frames in which the cut-off cameras and a connected one see the board at "
+             "once";
     case Status::kInvalidInput:
       return "check the corner files and the options";
     case Status::kSuccess:
@@ -1132,6 +1137,14 @@ void print_summary(const AppOptions& options, const InputViews& input,
   if (result.num_outliers > 0) {
     out << "RMS over all points, outliers included: " << format("%.6g", result.rms_all_px)
         << " px per point\n";
+  }
+  // How far off a projected pixel may be (docs/method.md, "Projection uncertainty").
+  const UncertaintyGrid uncertainty = projection_uncertainty_grid(result);
+  if (uncertainty.centre_px >= 0.0) {
+    out << "Projection uncertainty at infinity (worst-direction 1-sigma, pixel noise "
+        << format("%.3g", result.pixel_noise_px) << " px): " << format("%.3g", uncertainty.centre_px)
+        << " px at the image centre, median " << format("%.3g", uncertainty.median_px)
+        << " px, max " << format("%.3g", uncertainty.max_px) << " px over the image\n";
   }
 
   // Views whose RMS stands out from the median are worth a look (a bad detection, a
@@ -1365,7 +1378,10 @@ int run_board(int argc, char** argv) {
 }
 
 int run(int argc, char** argv) {
-  if (argc >= 2 && std::string(argv[1]) == "board") return run_board(argc - 1, argv + 1);
+  // calib_app rig has its own flags and file (rig_command.cc).
+  if (argc > 1 && std::string(argv[1]) == "rig") return camcalib::app::run_rig(argc - 1, argv + 1);
+  // calib_app board: a target to print (run_board above).
+  if (argc > 1 && std::string(argv[1]) == "board") return run_board(argc - 1, argv + 1);
   AppOptions options;
   UndistortAppOptions undistort_options;
   bool undistort = false;

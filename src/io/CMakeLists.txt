@@ -3,6 +3,7 @@
 add_library(camcalib_io
   corner_io.cc
   result_io.cc
+  rig_io.cc
   file_util.cc
   detect.cc
   charuco.cc
@@ -10,6 +11,7 @@ add_library(camcalib_io
   image_codecs.cc
   image_read.cc
   report.cc
+  report_uncertainty.cc
   undistort_dir.cc
 )
 add_library(camcalib::io ALIAS camcalib_io)
