@@ -22,3 +22,21 @@ target_link_libraries(corner_parser_fuzzer PRIVATE Eigen3::Eigen)
 target_compile_options(corner_parser_fuzzer PRIVATE -g -O1 -fno-omit-frame-pointer
   -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
 target_link_options(corner_parser_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# The image reader (issue 12): header checks and the JPEG / PNG decoders on arbitrary
+# bytes. OpenCV's own decoders (BMP, TIFF, WebP, ...) are reached through dlopen, as in
+# camcalib, and are not instrumented.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
+find_package(JPEG REQUIRED)
+find_package(PNG REQUIRED)
+add_executable(image_reader_fuzzer
+  image_reader_fuzzer.cc
+  ${CAMCALIB_ROOT}/src/io/image_read.cc
+  ${CAMCALIB_ROOT}/src/io/image_codecs.cc
+  ${CAMCALIB_ROOT}/src/io/file_util.cc)
+target_include_directories(image_reader_fuzzer PRIVATE ${CAMCALIB_ROOT}/include
+                           ${CAMCALIB_ROOT}/src/io)
+target_link_libraries(image_reader_fuzzer PRIVATE Eigen3::Eigen opencv_core JPEG::JPEG PNG::PNG ${CMAKE_DL_LIBS})
+target_compile_options(image_reader_fuzzer PRIVATE -g -O1 -fno-omit-frame-pointer
+  -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
+target_link_options(image_reader_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer target for the corner-file parser with clang (ASan + UBSan) and
-# fuzzes it for a bounded time, starting from the committed seed corpus (fixed -seed, so a
+# Builds the libFuzzer targets, the corner-file parser and the image reader, with clang
+# (ASan + UBSan) and fuzzes each for a bounded time, starting from the committed seed corpus (fixed -seed, so a
 # run is reproducible up to how many inputs the time allows).
 #   scripts/fuzz.sh [SECONDS]   (default 60)
 set -euo pipefail
@@ -21,4 +21,9 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 cp fuzz/corpus/corner_parser/* "$work/"
 build-fuzz/corner_parser_fuzzer "$work" -seed=1 -max_total_time="$seconds" -max_len=8192 \
+  -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 2>&1 | tail -n 15
+# The image reader (header checks, libjpeg and libpng decoding), from small images.
+mkdir -p "$work/images"
+cp fuzz/corpus/image_reader/* "$work/images/"
+build-fuzz/image_reader_fuzzer "$work/images" -seed=1 -max_total_time="$seconds" -max_len=65536 \
   -timeout=5 -rss_limit_mb=2048 -print_final_stats=1 2>&1 | tail -n 15

@@ -833,7 +833,8 @@ Json numbers_of(Json j) {
 TEST(CalibAppImages, EveryBoardFoundAndSavedCornersGiveTheSameCalibration) {
   TempDir tmp;
   const std::string saved = tmp.file("corners");
-  const RunResult a = run_app(tmp, args_with({"--images", kImages, "--save-corners", saved,
+  // left*.jpg: the directory also holds right*.jpg, for the rig.
+  const RunResult a = run_app(tmp, args_with({"--images", kImages + "/left*.jpg", "--save-corners", saved,
                                               "--output", tmp.file("images.json")},
                                              kImageArgs));
   ASSERT_EQ(a.exit_code, 0) << a.err;

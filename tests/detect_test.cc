@@ -4,6 +4,8 @@
 // The suite is called `detect` (lower case) so that `ctest -R detect` selects it.
 #include "camcalib/io/detect.h"
 
+#include <unistd.h>
+
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -38,6 +40,26 @@ const std::vector<std::string> kSampleNames = {
     "left08", "left09", "left11", "left12", "left13", "left14"};
 
 std::string sample_path(const std::string& stem) { return kSamplesDir + "/" + stem + ".jpg"; }
+
+// The directory of the 13 left*.jpg images alone (links into kSamplesDir, made once):
+// kSamplesDir also holds right*.jpg, for the rig.
+struct LeftSamples {
+  fs::path dir;
+  LeftSamples() : dir(fs::temp_directory_path() / ("camcalib_left_samples_" + std::to_string(::getpid()))) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    for (const std::string& name : kSampleNames) fs::create_symlink(sample_path(name), dir / (name + ".jpg"));
+  }
+  ~LeftSamples() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+
+std::string left_samples_dir() {
+  static const LeftSamples samples;
+  return samples.dir.string();
+}
 
 // Fails (not skips) the calling test when the sample images are missing.
 ::testing::AssertionResult samples_present() {
@@ -97,7 +119,7 @@ DetectOptions classic_options() {
 TEST(detect, FindsEveryBoardOfTheOpenCvSample) {
   ASSERT_TRUE(samples_present());
   const DetectDirResult found =
-      detect_corners_in_dir(kSamplesDir, kPattern, 25.0, classic_options());
+      detect_corners_in_dir(left_samples_dir(), kPattern, 25.0, classic_options());
   for (const auto& e : found.errors) ADD_FAILURE() << e.to_string();
   EXPECT_TRUE(found.warnings.empty());
   ASSERT_EQ(found.views.size(), kSampleNames.size());
@@ -128,7 +150,7 @@ TEST(detect, FindsEveryBoardOfTheOpenCvSample) {
 TEST(detect, AgreesWithTheCommittedCornerFiles) {
   ASSERT_TRUE(samples_present());
   const DetectDirResult found =
-      detect_corners_in_dir(kSamplesDir, kPattern, 1.0, classic_options());
+      detect_corners_in_dir(left_samples_dir(), kPattern, 1.0, classic_options());
   ASSERT_TRUE(found.ok());
   const CornerDirResult committed = read_corner_dir(kDataDir, 1.0);
   for (const auto& e : committed.errors) ADD_FAILURE() << e.to_string();
@@ -375,8 +397,8 @@ TEST(detect, OutputDoesNotDependOnThreadsAndProgressRunsOnTheCaller) {
     EXPECT_GE(p.eta_seconds, 0.0);
     EXPECT_GE(p.elapsed_seconds, 0.0);
   };
-  const DetectDirResult a = detect_corners_in_dir(kSamplesDir, kPattern, 1.0, one);
-  const DetectDirResult b = detect_corners_in_dir(kSamplesDir, kPattern, 1.0, two);
+  const DetectDirResult a = detect_corners_in_dir(left_samples_dir(), kPattern, 1.0, one);
+  const DetectDirResult b = detect_corners_in_dir(left_samples_dir(), kPattern, 1.0, two);
   ASSERT_TRUE(a.ok());
   ASSERT_TRUE(b.ok());
   ASSERT_EQ(a.corners.size(), b.corners.size());

@@ -313,7 +313,7 @@ bool pattern_is_ambiguous(cv::Size pattern) { return (pattern.width + pattern.he
 std::optional<std::string> check_detection(const DetectedCorners& c, double tolerance_px,
                                            double tolerance_squares) {
   const int rows = c.rows, cols = c.cols;
-  if (rows < 2 || cols < 2 || c.pixels.size() != static_cast<std::size_t>(rows) * cols) {
+  if (rows < 3 || cols < 3 || c.pixels.size() != static_cast<std::size_t>(rows) * cols) {
     return std::string("the detection does not hold rows x cols corners");
   }
   const auto at = [&](int r, int k) -> const Eigen::Vector2d& { return c.pixels[r * cols + k]; };
@@ -348,11 +348,14 @@ std::optional<std::string> check_detection(const DetectedCorners& c, double tole
     for (int k = 0; k < cols; ++k) {
       board.clear();
       pixels.clear();
-      for (int dr = -2; dr <= 2; ++dr) {
-        for (int dk = -2; dk <= 2; ++dk) {
-          const int rr = r + dr, kk = k + dk;
-          if ((dr == 0 && dk == 0) || rr < 0 || rr >= rows || kk < 0 || kk >= cols) continue;
-          board.emplace_back(dk, dr);
+      // The 3 x 3 window around the corner, shifted inward on the board's border so that
+      // it always holds 8 neighbours: small enough that a fisheye's curvature over it is
+      // a fraction of a pixel (a 5 x 5 window was not, at 150 to 190 degrees).
+      const int r0 = std::clamp(r - 1, 0, rows - 3), k0 = std::clamp(k - 1, 0, cols - 3);
+      for (int rr = r0; rr < r0 + 3; ++rr) {
+        for (int kk = k0; kk < k0 + 3; ++kk) {
+          if (rr == r && kk == k) continue;
+          board.emplace_back(kk - k, rr - r);
           pixels.push_back(at(rr, kk));
         }
       }

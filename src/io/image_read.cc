@@ -323,51 +323,23 @@ std::optional<ImageHeader> read_image_header(const unsigned char* d, std::size_t
               "not an image: the content is no PNG, JPEG, BMP, TIFF, PNM, WebP or JPEG 2000 file");
 }
 
-ImageReadResult read_image_file(const std::string& path, int flags, const ImageReadLimits& limits) {
+ImageReadResult decode_image_bytes(const unsigned char* data, std::size_t size, int flags,
+                                   const ImageReadLimits& limits) {
   ImageReadResult result;
   const auto failed = [&result](std::string message) {
     result.image.release();
     result.error = std::move(message);
     return std::move(result);
   };
-  // O_NONBLOCK: opening a FIFO for reading returns at once instead of waiting for a writer.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
-  if (fd < 0) return failed("cannot open: " + errno_message(errno));
-  std::vector<unsigned char> bytes;
-  {
-    struct stat st {};
-    std::string problem;
-    if (::fstat(fd, &st) != 0) {
-      problem = "cannot read: " + errno_message(errno);
-    } else if (S_ISDIR(st.st_mode)) {
-      problem = "is a directory, not an image file";
-    } else if (!S_ISREG(st.st_mode)) {
-      problem = "is not a regular file (a FIFO, socket or device), not an image file";
-    } else if (st.st_size == 0) {
-      problem = "the file is empty";
-    } else if (static_cast<std::uint64_t>(st.st_size) > limits.max_file_bytes) {
-      problem = "the file is " + std::to_string(st.st_size) + " bytes, more than the limit of " +
-                std::to_string(limits.max_file_bytes);
-    } else {
-      try {
-        bytes.resize(static_cast<std::size_t>(st.st_size));
-      } catch (const std::bad_alloc&) {
-        problem = "not enough memory to read the file";
-      }
-      std::size_t got = 0;
-      while (problem.empty() && got < bytes.size()) {
-        const ssize_t r = ::read(fd, bytes.data() + got, bytes.size() - got);
-        if (r < 0 && errno == EINTR) continue;
-        if (r < 0) problem = "cannot read: " + errno_message(errno);
-        if (r <= 0) break;  // The file shrank while being read: use what is there.
-        got += static_cast<std::size_t>(r);
-      }
-      bytes.resize(got);
-    }
-    ::close(fd);
-    if (!problem.empty()) return failed(problem);
-  }
-
+  // The decoders take a mutable view; nothing writes through it.
+  struct Bytes {
+    const unsigned char* p;
+    std::size_t n;
+    const unsigned char* data() const { return p; }
+    unsigned char* mutable_data() const { return const_cast<unsigned char*>(p); }
+    std::size_t size() const { return n; }
+    unsigned char operator[](std::size_t i) const { return p[i]; }
+  } bytes{data, size};
   std::string why;
   const std::optional<ImageHeader> header = read_image_header(bytes.data(), bytes.size(), &why);
   if (!header) return failed(why);
@@ -418,7 +390,7 @@ ImageReadResult read_image_file(const std::string& path, int flags, const ImageR
   std::string codecs_error;
   if (result.image.empty() && !image_codecs_available(&codecs_error)) return failed(codecs_error);
   const cv::Mat encoded(1, static_cast<int>(std::min<std::size_t>(bytes.size(), 0x7fffffff)), CV_8U,
-                        bytes.data());
+                        bytes.mutable_data());
   if (result.image.empty()) result.image = imdecode(encoded, flags);
   if (result.image.empty()) return failed("cannot decode the " + header->format + " image (damaged)");
   if (result.image.dims != 2) return failed("cannot decode the " + header->format + " image (not two-dimensional)");
@@ -432,6 +404,54 @@ ImageReadResult read_image_file(const std::string& path, int flags, const ImageR
   result.width = result.image.cols;
   result.height = result.image.rows;
   return result;
+}
+
+ImageReadResult read_image_file(const std::string& path, int flags, const ImageReadLimits& limits) {
+  ImageReadResult result;
+  const auto failed = [&result](std::string message) {
+    result.image.release();
+    result.error = std::move(message);
+    return std::move(result);
+  };
+  // O_NONBLOCK: opening a FIFO for reading returns at once instead of waiting for a writer.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return failed("cannot open: " + errno_message(errno));
+  std::vector<unsigned char> bytes;
+  {
+    struct stat st {};
+    std::string problem;
+    if (::fstat(fd, &st) != 0) {
+      problem = "cannot read: " + errno_message(errno);
+    } else if (S_ISDIR(st.st_mode)) {
+      problem = "is a directory, not an image file";
+    } else if (!S_ISREG(st.st_mode)) {
+      problem = "is not a regular file (a FIFO, socket or device), not an image file";
+    } else if (st.st_size == 0) {
+      problem = "the file is empty";
+    } else if (static_cast<std::uint64_t>(st.st_size) > limits.max_file_bytes) {
+      problem = "the file is " + std::to_string(st.st_size) + " bytes, more than the limit of " +
+                std::to_string(limits.max_file_bytes);
+    } else {
+      try {
+        bytes.resize(static_cast<std::size_t>(st.st_size));
+      } catch (const std::bad_alloc&) {
+        problem = "not enough memory to read the file";
+      }
+      std::size_t got = 0;
+      while (problem.empty() && got < bytes.size()) {
+        const ssize_t r = ::read(fd, bytes.data() + got, bytes.size() - got);
+        if (r < 0 && errno == EINTR) continue;
+        if (r < 0) problem = "cannot read: " + errno_message(errno);
+        if (r <= 0) break;  // The file shrank while being read: use what is there.
+        got += static_cast<std::size_t>(r);
+      }
+      bytes.resize(got);
+    }
+    ::close(fd);
+    if (!problem.empty()) return failed(problem);
+  }
+
+  return decode_image_bytes(bytes.data(), bytes.size(), flags, limits);
 }
 
 }  // namespace camcalib::detail

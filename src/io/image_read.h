@@ -57,6 +57,11 @@ struct ImageReadResult {
   bool ok() const { return !error.has_value(); }
 };
 
+/// Steps 3 to 5 of the file comment on the bytes of an encoded image (what
+/// read_image_file() does once the file is read; the fuzzer's entry point). Never throws.
+ImageReadResult decode_image_bytes(const unsigned char* data, std::size_t size, int flags,
+                                   const ImageReadLimits& limits = {});
+
 /// Reads and decodes `path` with cv::imdecode `flags`, with the checks of the file
 /// comment. Never throws, never blocks on a FIFO.
 ImageReadResult read_image_file(const std::string& path, int flags,

@@ -147,9 +147,10 @@ bool pattern_is_ambiguous(cv::Size pattern);
 ///     same way as cell (0, 0): the numbering runs along the rows and columns, unfolded;
 ///   - every corner lies within `tolerance_px` + `tolerance_squares` x the local square
 ///     size (its mean distance to its grid neighbours) of where the homography fitted to
-///     its neighbours in the 5 x 5 window around it (without it) puts it. Any smooth
-///     distortion is locally a homography plus a small curvature, so this accepts
-///     radial, tangential and fisheye distortion alike (190-degree lenses included) and
+///     its 8 neighbours in the 3 x 3 window around it (shifted inward on the board's
+///     border) puts it. Any smooth distortion is locally a homography plus a small
+///     curvature, so this accepts radial, tangential and fisheye distortion alike
+///     (tests/render_calibration_test.cc: every view up to 190 degrees passes) and
 ///     rejects a corner that is off its neighbours' grid by more than a fraction of a
 ///     square (a detector that locked onto the wrong edge, or a mis-numbered grid).
 /// nullopt when the detection passes; else why not, e.g. "corner (row 3, col 5) is 2.4
