@@ -33,7 +33,8 @@ add_executable(image_reader_fuzzer
   image_reader_fuzzer.cc
   ${CAMCALIB_ROOT}/src/io/image_read.cc
   ${CAMCALIB_ROOT}/src/io/image_codecs.cc
-  ${CAMCALIB_ROOT}/src/io/file_util.cc)
+  ${CAMCALIB_ROOT}/src/io/file_util.cc
+  ${CAMCALIB_ROOT}/src/io/corner_io.cc)
 target_include_directories(image_reader_fuzzer PRIVATE ${CAMCALIB_ROOT}/include
                            ${CAMCALIB_ROOT}/src/io)
 target_link_libraries(image_reader_fuzzer PRIVATE Eigen3::Eigen opencv_core JPEG::JPEG PNG::PNG ${CMAKE_DL_LIBS})

@@ -7,7 +7,15 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "image_codecs.h"
 #include "image_read.h"
+
+// OpenCV's codecs (dlopen of about 115 libraries) are loaded once here, not inside the
+// first input's time limit.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  camcalib::detail::image_codecs_available();
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   camcalib::detail::ImageReadLimits limits;
