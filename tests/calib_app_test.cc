@@ -824,6 +824,7 @@ const std::vector<std::string> kImageArgs = {"--pattern", "9x6", "--square", "25
 // names (left01.jpg / left01.txt) and the timing.
 Json numbers_of(Json j) {
   j["solver"].erase("seconds");
+  j.erase("warnings");  // They name the views (left01.jpg / left01.txt).
   for (Json& v : j["views"]) v.erase("name");
   return j;
 }
@@ -840,7 +841,8 @@ TEST(CalibAppImages, EveryBoardFoundAndSavedCornersGiveTheSameCalibration) {
   ASSERT_EQ(a.exit_code, 0) << a.err;
   EXPECT_THAT(a.out, HasSubstr("in 13 of 13 images"));
   EXPECT_THAT(a.out, HasSubstr("Wrote 13 corner files to " + saved));
-  EXPECT_THAT(a.err, Not(HasSubstr("warning")));
+  // No image skipped (the calibration's own warnings name views, not images).
+  EXPECT_THAT(a.err, Not(HasSubstr("warning: " + kImages)));
   const Json from_images = Json::parse(read_text(tmp.file("images.json")));
   EXPECT_EQ(from_images["views"].size(), 13u);
   EXPECT_EQ(from_images["image_width"], 640);
@@ -1025,7 +1027,7 @@ TEST(CalibAppImages, ImageFilesAndAGlobPatternCalibrateAsADirectoryDoes) {
 
   // A pattern that matches nothing, a file that is not there, a directory among files.
   const std::pair<std::vector<std::string>, std::string> bad[] = {
-      {{kImages + "/right*.jpg"}, kImages + "/right*.jpg: no file matches the pattern"},
+      {{kImages + "/nothing*.jpg"}, kImages + "/nothing*.jpg: no file matches the pattern"},
       {{files[0], kImages + "/none.jpg"}, kImages + "/none.jpg: cannot read: No such file or directory"},
       {{files[0], dir}, dir + ": is a directory: give one directory alone, or image files"},
   };
