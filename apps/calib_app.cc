@@ -1049,14 +1049,14 @@ void print_summary(const AppOptions& options, const InputViews& input,
     out << "  image  " << result.camera.image_width() << " x " << result.camera.image_height()
         << " px\n";
   }
+  // The words and numbers of the report and the JSON file (report.h, point_counts_text).
   out << "\nRMS reprojection error: " << format("%.6g", result.rms_px) << " px per point ("
-      << result.num_points << " points in " << result.num_used_views << " views";
-  if (result.num_outliers > 0) out << "; " << result.num_outliers << " outliers rejected";
-  out << ")\n";
+      << point_counts_text(result) << ")\n";
   if (result.num_outliers > 0) {
     out << "RMS over all points, outliers included: " << format("%.6g", result.rms_all_px)
         << " px per point\n";
   }
+  out << "Noise: " << noise_text(result) << "\n";
 
   // Views whose RMS stands out from the median are worth a look (a bad detection, a
   // blurred image).
@@ -1074,14 +1074,15 @@ void print_summary(const AppOptions& options, const InputViews& input,
   std::size_t name_width = 4;
   for (const ViewResult& view : result.views) name_width = std::max(name_width, view.name.size());
   out << "\nViews:\n    #  name" << std::string(name_width - 4, ' ')
-      << "  points  outliers    rms_px  all_rms_px\n";
+      << "  points  inliers  outliers    rms_px  all_rms_px\n";
   int flagged = 0;
   for (std::size_t i = 0; i < result.views.size(); ++i) {
     const ViewResult& view = result.views[i];
     char index[24];
     std::snprintf(index, sizeof index, "%5zu", i + 1);
     out << index << "  " << view.name << std::string(name_width - view.name.size(), ' ')
-        << format("  %6.0f", view.num_points) << format("  %8.0f", view.num_outliers);
+        << format("  %6.0f", view.num_points) << format("  %7.0f", view.num_points - view.num_outliers)
+        << format("  %8.0f", view.num_outliers);
     if (!view.used) {
       out << "   skipped: " << view.problem << "\n";
       continue;

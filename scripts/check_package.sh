@@ -106,6 +106,14 @@ while IFS= read -r h; do
   [[ -e $prefix/include/$h ]] || fail "header not installed: $h"
 done < <(cd "$root/include" && find camcalib -name '*.h' \
            $([[ $has_io == 1 ]] || echo "-not -path camcalib/io/*"))
+# Nothing internal is installed: Zhang's steps (src/) stay out of the public headers, and
+# every installed header includes only installed camcalib headers.
+for internal in homography.h zhang.h extrinsics.h distortion_init.h; do
+  [[ -e $prefix/include/camcalib/$internal ]] && fail "internal header installed: camcalib/$internal"
+done
+while IFS= read -r included; do
+  [[ -e $prefix/include/$included ]] || fail "an installed header includes $included, which is not installed"
+done < <(grep -rhoE '#include "camcalib/[^"]+"' "$prefix/include/camcalib" | sed 's/#include "\(.*\)"/\1/' | sort -u)
 # The installed package is relocatable: no path into this checkout or its build.
 if grep -rlF -e "$root" -e "$build" "$cmakedir" "$prefix/include" >/dev/null; then
   grep -rnF -e "$root" -e "$build" "$cmakedir" "$prefix/include" >&2

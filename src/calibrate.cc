@@ -9,7 +9,7 @@
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
 
-#include "camcalib/homography.h"
+#include "homography.h"
 #include "pipeline/covariance.h"
 #include "pipeline/initialise.h"
 #include "pipeline/outliers.h"
@@ -68,6 +68,7 @@ CalibrationResult fail(CalibrationResult result, Status status, std::string mess
   finite(result.rms_all_px);
   finite(result.initial_rms_px);
   finite(result.robust_sigma_px);
+  finite(result.sigma_px);
   for (auto& stage : result.stages) finite(stage.rms_px);
   if (!result.camera.params().allFinite()) {
     result.camera = Camera(result.camera.model(),
@@ -361,9 +362,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
     result.num_points += inliers;
     result.num_outliers += vr.num_outliers;
   }
-  for (const ViewResult& vr : result.views) {
-    if (!vr.used) result.num_outliers += vr.num_outliers;  // dropped views' outliers
-  }
+  result.num_points_all = all_points;
   result.rms_px = std::sqrt(ssr / std::max(1, result.num_points));
   result.rms_all_px = std::sqrt(ssr_all / std::max(1, all_points));
   result.stages.push_back({"refinement", result.rms_px});
@@ -402,6 +401,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
                 start);
   }
   const int dof = 2 * result.num_points - result.num_free_parameters;
+  if (dof > 0) result.sigma_px = std::sqrt(ssr / dof);
   if (dof > 0 && k > 0) {
     const double sigma2 = ssr / dof;
     result.covariance = sigma2 * basis * cov.covariance_tangent * basis.transpose();

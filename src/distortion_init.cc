@@ -1,4 +1,4 @@
-#include "camcalib/distortion_init.h"
+#include "distortion_init.h"
 
 #include "camcalib/models/pinhole_radtan.h"
 

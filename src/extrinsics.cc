@@ -1,4 +1,4 @@
-#include "camcalib/extrinsics.h"
+#include "extrinsics.h"
 
 #include <Eigen/Dense>
 #include <Eigen/SVD>

@@ -1,4 +1,4 @@
-#include "camcalib/homography.h"
+#include "homography.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "camcalib/zhang.h"
+#include "zhang.h"
 
 #include <cmath>
 

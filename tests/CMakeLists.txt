@@ -25,6 +25,9 @@ camcalib_add_test(cost_test SOURCES cost_test.cc)
 target_include_directories(cost_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 camcalib_add_test(homography_test SOURCES homography_test.cc)
 camcalib_add_test(zhang_test SOURCES zhang_test.cc)
+# Zhang's steps are internal headers under src/ (not installed).
+target_include_directories(homography_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(zhang_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 camcalib_add_test(calibrate_test SOURCES calibrate_test.cc)
 camcalib_add_test(statistics_test SOURCES statistics_test.cc)
 camcalib_add_test(outliers_test SOURCES outliers_test.cc)
@@ -43,7 +46,8 @@ if(CAMCALIB_BUILD_IO)
   camcalib_add_test(render_calibration_test SOURCES render_calibration_test.cc
                     LIBS camcalib::io ${OpenCV_LIBS})
   camcalib_add_test(undistort_test SOURCES undistort_test.cc LIBS camcalib::io ${OpenCV_LIBS})
-  camcalib_add_test(report_test SOURCES report_test.cc LIBS camcalib::io ${OpenCV_LIBS})
+  camcalib_add_test(report_test SOURCES report_test.cc
+                    LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
   # camcalib::io's parsers and writers; calib_app run as a program.
   camcalib_add_test(corner_io_test SOURCES corner_io_test.cc LIBS camcalib::io)
   camcalib_add_test(result_io_test SOURCES result_io_test.cc

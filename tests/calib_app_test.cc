@@ -102,15 +102,20 @@ void expect_json_equals_result(const Json& j, const CalibrationResult& r) {
     }
   }
   EXPECT_EQ(number(j["rms_px"]), r.rms_px);
-  // "points" counts the outliers too, as each view's "points" does.
-  EXPECT_EQ(j["points"].get<int>() - j["outliers"].get<int>(), r.num_points);
+  // "points" counts the outliers too, as each view's "points" does: all = inliers + outliers.
+  EXPECT_EQ(j["points"].get<int>(), r.num_points_all);
+  EXPECT_EQ(j["inliers"].get<int>(), r.num_points);
   EXPECT_EQ(j["outliers"].get<int>(), r.num_outliers);
+  EXPECT_EQ(r.num_points_all, r.num_points + r.num_outliers);
+  EXPECT_EQ(number(j["sigma_px"]), r.sigma_px);
+  EXPECT_EQ(number(j["robust_sigma_px"]), r.robust_sigma_px);
   ASSERT_EQ(j["views"].size(), r.views.size());
   for (std::size_t i = 0; i < r.views.size(); ++i) {
     const Json& v = j["views"][i];
     EXPECT_EQ(v["name"], r.views[i].name);
     EXPECT_EQ(v["points"].get<int>(), r.views[i].num_points);
     EXPECT_EQ(v["outliers"].get<int>(), r.views[i].num_outliers);
+    EXPECT_EQ(v["inliers"].get<int>(), r.views[i].num_points - r.views[i].num_outliers);
     EXPECT_EQ(number(v["rms_px"]), r.views[i].rms_px);
     for (int k = 0; k < 3; ++k) {
       EXPECT_EQ(number(v["rvec"][k]), r.views[i].T_cam_board.rvec()[k]);
@@ -147,6 +152,34 @@ TEST(CalibApp, JsonOnTheDataSetHasTheLibrarysNumbers) {
   EXPECT_THAT(run.out, Not(HasSubstr("Stages")));
 }
 
+// One set of numbers: the summary, the JSON file and the report say the same counts
+// (all points, inliers, outliers) and the same two sigmas, in the same words.
+TEST(CalibApp, SummaryJsonAndReportSayTheSameCountsAndSigmas) {
+  TempDir tmp;
+  const std::string out = tmp.file("camera.json"), report = tmp.file("report");
+  const RunResult run = run_app(
+      tmp, args_with({"--corners", kData, "--output", out, "--report", report}, kDataArgs));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const Json j = Json::parse(read_text(out));
+  const CalibrationResult r = calibrate(read_corner_dir(kData, 25.0).views, data_options());
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_GT(r.num_outliers, 0);
+  const std::string counts = std::to_string(j["points"].get<int>()) + " points in 13 views: " +
+                             std::to_string(j["inliers"].get<int>()) + " inliers, " +
+                             std::to_string(j["outliers"].get<int>()) + " outliers rejected";
+  EXPECT_EQ(counts, point_counts_text(r));
+  EXPECT_EQ(j["points"], 702);
+  EXPECT_THAT(run.out, HasSubstr("(" + counts + ")"));
+  const std::string html = read_text(report + "/index.html");
+  EXPECT_THAT(html, HasSubstr("(" + counts + ")"));
+  char sigmas[96];
+  std::snprintf(sigmas, sizeof sigmas, "sigma %.3g px per axis (inliers); robust sigma %.3g px",
+                number(j["sigma_px"]), number(j["robust_sigma_px"]));
+  EXPECT_THAT(run.out, HasSubstr(sigmas));
+  EXPECT_THAT(html, HasSubstr(sigmas));
+  EXPECT_EQ(noise_text(r).rfind(sigmas, 0), 0u) << noise_text(r);
+}
+
 // Without outlier rejection the fit is cv::calibrateCamera's (data/README.md's reference
 // values), and left02, with its misplaced corner, is the worst view.
 TEST(CalibApp, KeepOutliersFitsEveryPointLikeOpenCv) {
@@ -161,7 +194,7 @@ TEST(CalibApp, KeepOutliersFitsEveryPointLikeOpenCv) {
   EXPECT_NEAR(number(j["intrinsics"]["fx"]), 536.07, 0.01);
   EXPECT_NEAR(number(j["intrinsics"]["cy"]), 235.54, 0.01);
   EXPECT_NEAR(number(j["rms_px"]), 0.4087, 1e-4);
-  EXPECT_THAT(run.out, HasSubstr("left02.txt      54         0    1.2198      1.2198  <- worst"));
+  EXPECT_THAT(run.out, HasSubstr("left02.txt      54       54         0    1.2198      1.2198  <- worst"));
   CalibrationOptions options = data_options();
   options.reject_outliers = false;
   expect_json_equals_result(j, calibrate(read_corner_dir(kData, 25.0).views, options));
@@ -1129,7 +1162,7 @@ TEST(CalibAppReport, FilesArePngsNotBlankAndIndexRefersToEach) {
   }
   // The table: every parameter with its std dev, the RMS, the outliers, every view.
   for (const char* text : {"<table>", ">fx<", ">k3<", "&plusmn;", "held", "RMS reprojection error",
-                           "Outliers: ", "left14.jpg", "<th>outliers</th>"}) {
+                           "outliers rejected", "left14.jpg", "<th>inliers</th>", "<th>outliers</th>"}) {
     EXPECT_THAT(html, HasSubstr(text));
   }
   // Self-contained: nothing fetched from elsewhere.

@@ -1,5 +1,5 @@
 // Step 1: the homography of a view, exact on noise-free data, and its failures.
-#include "camcalib/homography.h"
+#include "homography.h"
 
 #include <gtest/gtest.h>
 

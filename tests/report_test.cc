@@ -1,11 +1,15 @@
 // camcalib_io's report pictures and their numbers (report.h), on synthetic views.
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "camcalib/io/report.h"
+#include "camcalib/io/result_io.h"
 #include "support/io_test_util.h"
 #include "support/synthetic.h"
 
@@ -112,6 +116,241 @@ TEST(Report, HtmlEscapesNamesAndFlagsViews) {
   EXPECT_EQ(html.find("<b>&"), std::string::npos);
   EXPECT_NE(html.find("<tr class=\"bad\"><td>3</td>"), std::string::npos);
   EXPECT_NE(html.find("<img src=\"residuals.png\""), std::string::npos);
+}
+
+using ::testing::HasSubstr;
+
+// No two labels of a picture overlap, and each lies inside the picture.
+void expect_readable(const cv::Mat& picture, const PictureText& text, const std::string& what) {
+  ASSERT_FALSE(text.labels.empty()) << what;
+  const cv::Rect frame(0, 0, picture.cols, picture.rows);
+  for (std::size_t a = 0; a < text.labels.size(); ++a) {
+    const ReportLabel& la = text.labels[a];
+    EXPECT_EQ(la.box & frame, la.box) << what << ": \"" << la.text << "\" leaves the picture";
+    for (std::size_t b = a + 1; b < text.labels.size(); ++b) {
+      const ReportLabel& lb = text.labels[b];
+      EXPECT_EQ((la.box & lb.box).area(), 0)
+          << what << ": \"" << la.text << "\" and \"" << lb.text << "\" overlap";
+    }
+  }
+}
+
+bool has_label(const PictureText& text, const std::string& part) {
+  for (const ReportLabel& l : text.labels) {
+    if (l.text.find(part) != std::string::npos) return true;
+  }
+  return false;
+}
+
+// 100 views, some with gross outliers far beyond the residual axes (arrows) and some
+// noisier than the rest: the pictures the issue found unreadable at 29 and 49 views.
+struct HundredViews {
+  testing::SyntheticScene scene;
+  CalibrationResult result;
+};
+
+const HundredViews& hundred_views() {
+  static const HundredViews data = [] {
+    HundredViews d;
+    testing::SyntheticOptions so;
+    so.num_views = 100;
+    so.rows = 6;
+    so.cols = 9;
+    so.noise_px = 0.2;
+    so.seed = 14;
+    d.scene = testing::make_scene(testing::default_synthetic_camera(), so);
+    for (int i = 0; i < 100; i += 4) {
+      // Two corners of every fourth view 6 to 40 px off, in varied directions.
+      for (int k : {7, 30}) {
+        const double a = 0.7 * i + k, length = 6.0 + (i * 7 + k) % 35;
+        d.scene.views[i].image_points[k] += length * Eigen::Vector2d(std::cos(a), std::sin(a));
+      }
+    }
+    for (int i = 1; i < 100; i += 10) {
+      for (Eigen::Vector2d& p : d.scene.views[i].image_points) p += Eigen::Vector2d(0.3, -0.3);
+    }
+    d.scene.views[3].name = "a_very_long_file_name_of_a_view_that_needs_cutting.png";
+    d.result = calibrated(d.scene, 1280, 960);
+    return d;
+  }();
+  return data;
+}
+
+TEST(Report, EveryPictureIsReadableAtAHundredViews) {
+  const HundredViews& d = hundred_views();
+  const CalibrationResult& r = d.result;
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_EQ(r.views.size(), 100u);
+  ASSERT_GT(r.num_outliers, 40);  // The arrows of the residual picture.
+
+  const cv::Size size = report_image_size(d.scene.views, r);
+  PictureText residuals, view_rms, coverage, distortion, poses;
+  const cv::Mat pictures[] = {draw_residuals(r, &residuals), draw_view_rms(r, &view_rms),
+                              draw_coverage(d.scene.views, r, size, 16, 12, &coverage),
+                              draw_distortion(r.camera, size, d.scene.views, &distortion),
+                              draw_board_poses(d.scene.views, r, &poses)};
+  const PictureText* texts[] = {&residuals, &view_rms, &coverage, &distortion, &poses};
+  const char* names[] = {"residuals", "view_rms", "coverage", "distortion", "poses"};
+  for (int p = 0; p < 5; ++p) expect_readable(pictures[p], *texts[p], names[p]);
+
+  // The legends: the eight views of largest RMS by name, the other 92 counted.
+  const std::vector<int> shown = highlighted_views(r);
+  ASSERT_EQ(shown.size(), 8u);
+  for (const PictureText* legend : {&residuals, &coverage}) {
+    ASSERT_EQ(legend->legend.size(), 9u);
+    for (std::size_t k = 0; k < shown.size(); ++k) {
+      EXPECT_THAT(legend->legend[k], HasSubstr(r.views[shown[k]].name.substr(0, 10)));
+    }
+    EXPECT_EQ(legend->legend.back(), "92 other views (grey)");
+  }
+  double eighth = 1e9;
+  for (const int i : shown) eighth = std::min(eighth, r.views[i].rms_px);
+  for (std::size_t i = 0; i < r.views.size(); ++i) {
+    if (std::find(shown.begin(), shown.end(), int(i)) == shown.end()) {
+      EXPECT_LE(r.views[i].rms_px, eighth) << i;  // None of the others is worse.
+    }
+  }
+  // The bars name every view.
+  for (std::size_t i = 0; i < r.views.size(); ++i) {
+    EXPECT_TRUE(has_label(view_rms, std::to_string(i + 1) + " " + r.views[i].name.substr(0, 10))) << i;
+  }
+  // Every board of the poses picture is numbered (on a free spot), or the picture says
+  // how many are not.
+  int numbered = 0;
+  for (std::size_t i = 0; i < r.views.size(); ++i) numbered += has_label(poses, std::to_string(i + 1));
+  EXPECT_TRUE(numbered == 100 || has_label(poses, "numbers left out")) << numbered;
+  EXPECT_GE(numbered, 60);
+
+  // One set of numbers: the residual and coverage pictures, the page, the summary's
+  // words and the JSON file say the same counts and sigmas.
+  const std::string counts = point_counts_text(r);
+  EXPECT_EQ(counts, std::to_string(r.num_points_all) + " points in 100 views: " +
+                        std::to_string(r.num_points) + " inliers, " + std::to_string(r.num_outliers) +
+                        " outliers rejected");
+  EXPECT_EQ(r.num_points_all, r.num_points + r.num_outliers);
+  EXPECT_EQ(r.num_points_all, 100 * 54);
+  EXPECT_TRUE(has_label(residuals, counts));
+  EXPECT_TRUE(has_label(coverage, counts));
+  // The distortion beyond the corners is marked as extrapolated (the issue's "52 px where
+  // no corner ever was").
+  EXPECT_TRUE(has_label(distortion, "px where corners were"));
+  EXPECT_TRUE(has_label(distortion, "px extrapolated"));
+  char sigma[32];
+  std::snprintf(sigma, sizeof sigma, "%.3g px", r.sigma_px);
+  EXPECT_TRUE(has_label(residuals, std::string("sigma = ") + sigma));
+  EXPECT_THAT(noise_text(r), HasSubstr(std::string("sigma ") + sigma));
+  const std::string html = report_html(d.scene.views, r, ReportOptions{}, report_picture_names());
+  EXPECT_THAT(html, HasSubstr(counts));
+  EXPECT_THAT(html, HasSubstr(noise_text(r)));
+
+  TempDir tmp;
+  ASSERT_TRUE(write_json(tmp.file("camera.json"), r).ok());
+  const nlohmann::json j = nlohmann::json::parse(testing::read_text(tmp.file("camera.json")));
+  EXPECT_EQ(j["points"], r.num_points_all);
+  EXPECT_EQ(j["inliers"], r.num_points);
+  EXPECT_EQ(j["outliers"], r.num_outliers);
+  EXPECT_EQ(j["sigma_px"].get<double>(), r.sigma_px);
+  EXPECT_EQ(j["robust_sigma_px"].get<double>(), r.robust_sigma_px);
+  int points = 0, inliers = 0, outliers = 0;
+  for (const nlohmann::json& v : j["views"]) {
+    points += v["points"].get<int>();
+    inliers += v["inliers"].get<int>();
+    outliers += v["outliers"].get<int>();
+  }
+  EXPECT_EQ(points, r.num_points_all);
+  EXPECT_EQ(inliers, r.num_points);
+  EXPECT_EQ(outliers, r.num_outliers);
+  // The sigma of the picture's circle is the covariance's: sqrt(SSR / (2 N - p)).
+  double ssr = 0.0;
+  for (const ViewResult& v : r.views) ssr += v.rms_px * v.rms_px * (v.num_points - v.num_outliers);
+  EXPECT_NEAR(r.sigma_px, std::sqrt(ssr / (2 * r.num_points - r.num_free_parameters)), 1e-9);
+
+  // Set CAMCALIB_REPORT_KEEP=DIR to look at the pictures.
+  if (const char* keep = std::getenv("CAMCALIB_REPORT_KEEP")) {
+    ASSERT_TRUE(write_report(keep, d.scene.views, r).ok());
+  }
+}
+
+TEST(Report, FewViewsAreEachInTheLegend) {
+  testing::SyntheticOptions so;
+  so.num_views = 6;
+  so.noise_px = 0.2;
+  const testing::SyntheticScene scene = testing::make_scene(testing::default_synthetic_camera(), so);
+  const CalibrationResult r = calibrated(scene, 1280, 960);
+  ASSERT_TRUE(r.ok()) << r.message;
+  PictureText residuals;
+  const cv::Mat picture = draw_residuals(r, &residuals);
+  expect_readable(picture, residuals, "residuals");
+  ASSERT_EQ(residuals.legend.size(), 6u);
+  for (int i = 0; i < 6; ++i) EXPECT_THAT(residuals.legend[i], HasSubstr(r.views[i].name));
+  // In a small frame too (640 x 480: the titles are as long, the pictures narrower).
+  for (const cv::Size size : {cv::Size(640, 480), cv::Size(320, 240)}) {
+    PictureText coverage, distortion;
+    expect_readable(draw_coverage(scene.views, r, size, 16, 12, &coverage), coverage, "coverage");
+    expect_readable(draw_distortion(r.camera, size, scene.views, &distortion), distortion, "distortion");
+  }
+}
+
+TEST(Report, PageHasATableOfContents) {
+  const HundredViews& d = hundred_views();
+  const std::string html = report_html(d.scene.views, d.result, ReportOptions{}, report_picture_names());
+  EXPECT_THAT(html, HasSubstr("<nav>"));
+  for (const char* id : {"parameters", "numbers", "views", "picture-residuals", "picture-view_rms",
+                         "picture-coverage", "picture-distortion", "picture-poses",
+                         "picture-worst_view"}) {
+    EXPECT_THAT(html, HasSubstr(std::string("href=\"#") + id + "\"")) << id;
+    EXPECT_THAT(html, HasSubstr(std::string("id=\"") + id + "\"")) << id;
+  }
+  EXPECT_LT(html.find("<nav>"), html.find("<h2"));
+}
+
+// At 640 x 480 the board's corners are shown enlarged, not as a blob of markers.
+TEST(Report, WorstViewShowsTheBoardRegionEnlarged) {
+  Intrinsics K;
+  K.fx = K.fy = 500.0;
+  K.cx = 319.5;
+  K.cy = 239.5;
+  const Camera camera(K, Distortion{}, 640, 480);
+  View view;
+  ViewResult vr;
+  vr.T_cam_board = SE3::from_rvec_tvec(Eigen::Vector3d(0.1, -0.1, 0.0), Eigen::Vector3d(-1.0, -0.5, 20.0));
+  for (int y = 0; y < 6; ++y) {
+    for (int x = 0; x < 9; ++x) {
+      view.board_points.emplace_back(x * 0.25, y * 0.25);
+      Eigen::Vector2d pixel;
+      ASSERT_TRUE(camera.project(vr.T_cam_board * Eigen::Vector3d(x * 0.25, y * 0.25, 0.0), &pixel));
+      view.image_points.push_back(pixel + Eigen::Vector2d(0.1, 0.0));
+    }
+  }
+  view.name = "small.png";
+  vr.num_points = 54;
+  vr.rms_px = 0.1;
+  double x0 = 1e9, x1 = -1e9;
+  for (const Eigen::Vector2d& p : view.image_points) {
+    x0 = std::min(x0, p.x());
+    x1 = std::max(x1, p.x());
+  }
+  ASSERT_LT(x1 - x0, 150);  // A small board in a 640 x 480 image.
+  const cv::Mat image(480, 640, CV_8UC1, cv::Scalar(128));
+  PictureText text;
+  const cv::Mat picture = draw_view_corners(image, view, vr, camera, &text);
+  expect_readable(picture, text, "worst view");
+  EXPECT_TRUE(has_label(text, "shown 4 times"));
+  EXPECT_TRUE(has_label(text, "of the 640 x 480 image"));
+  // The board spans about 4 times its width in the picture: count the green of the
+  // detected-corner circles along the picture's width.
+  cv::Mat green;
+  cv::inRange(picture, cv::Scalar(40, 160, 40), cv::Scalar(80, 200, 80), green);
+  cv::Mat columns;
+  cv::reduce(green, columns, 0, cv::REDUCE_MAX);
+  int first = -1, last = -1;
+  for (int x = 0; x < columns.cols; ++x) {
+    if (columns.at<uchar>(0, x) > 0) {
+      if (first < 0) first = x;
+      last = x;
+    }
+  }
+  EXPECT_GT(last - first, 3.5 * (x1 - x0));
 }
 
 }  // namespace

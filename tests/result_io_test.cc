@@ -49,8 +49,11 @@ CalibrationResult sample_result(bool with_size = true) {
   r.message = "calibrated";
   r.camera = with_size ? Camera(K, d, 640, 480) : Camera(K, d);
   r.rms_px = 0.40869560853726931;
-  r.num_points = 106;  // Inliers of the used views.
+  r.num_points_all = 108;  // The used views' points.
+  r.num_points = 106;      // Inliers of the used views.
   r.num_outliers = 2;
+  r.sigma_px = 0.41234567890123456;
+  r.robust_sigma_px = 0.39876543210987654;
   r.num_used_views = 2;
   r.estimated.fill(false);
   for (int i = 0; i < r.camera.num_params(); ++i) r.estimated[i] = true;
@@ -190,13 +193,18 @@ TEST(ResultIo, JsonHasTheFieldsOfTheFormatsDocument) {
   EXPECT_EQ(j["std_dev"]["k3"].get<double>(), r.std_dev[kK3]);
   EXPECT_EQ(j["rms_px"].get<double>(), r.rms_px);
   EXPECT_EQ(j["points"], 108);  // Of the used views, outliers included.
+  EXPECT_EQ(j["inliers"], 106);
   EXPECT_EQ(j["outliers"], 2);
+  EXPECT_EQ(j["sigma_px"].get<double>(), r.sigma_px);
+  EXPECT_EQ(j["robust_sigma_px"].get<double>(), r.robust_sigma_px);
   ASSERT_EQ(j["views"].size(), 3u);
   const nlohmann::json& v0 = j["views"][0];
   EXPECT_EQ(v0["name"], "left01.txt");
   EXPECT_EQ(v0["points"], 54);
   EXPECT_EQ(v0["outliers"], 0);
+  EXPECT_EQ(v0["inliers"], 54);
   EXPECT_EQ(j["views"][2]["outliers"], 2);
+  EXPECT_EQ(j["views"][2]["inliers"], 52);
   EXPECT_EQ(v0["rms_px"].get<double>(), r.views[0].rms_px);
   ASSERT_EQ(v0["rvec"].size(), 3u);
   ASSERT_EQ(v0["tvec"].size(), 3u);

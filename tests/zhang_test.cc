@@ -1,12 +1,12 @@
 // Steps 2-4: closed-form intrinsics (zero and free skew), extrinsics and linear
 // distortion, exact on noise-free synthetic views; degenerate inputs fail cleanly.
-#include "camcalib/zhang.h"
+#include "zhang.h"
 
 #include <gtest/gtest.h>
 
-#include "camcalib/distortion_init.h"
-#include "camcalib/extrinsics.h"
-#include "camcalib/homography.h"
+#include "distortion_init.h"
+#include "extrinsics.h"
+#include "homography.h"
 #include "support/synthetic.h"
 
 namespace camcalib {

@@ -142,10 +142,19 @@ struct CalibrationResult {
   double rms_px = 0.0;
   /// The same over every point of the used views, outliers included.
   double rms_all_px = 0.0;
+  /// The points of the used views: num_points_all = num_points + num_outliers (those of
+  /// skipped views are in no count; their ViewResult keeps its own). The summary, the JSON
+  /// ("points", "inliers", "outliers") and the report show these three numbers.
+  int num_points_all = 0;    ///< Every point of the used views, outliers included.
   int num_points = 0;        ///< Inlier points of the used views (those in the final fit).
-  int num_outliers = 0;      ///< Points rejected as outliers, over all views.
+  int num_outliers = 0;      ///< Points of the used views rejected as outliers.
   int num_used_views = 0;
-  /// Robust per-axis noise estimate (px) from the robust solve; 0 without rejection.
+  /// Per-axis noise of the inlier residuals, sqrt(SSR / (2 N - p)) with N = num_points and
+  /// p = num_free_parameters: the sigma that scales the covariance (0 without redundancy).
+  double sigma_px = 0.0;
+  /// Robust per-axis noise estimate (px) from the robust solve, the unit of
+  /// outlier_threshold; 0 without rejection. Not sigma_px: it comes from the median
+  /// residual of the robust fit, before the outliers were removed.
   double robust_sigma_px = 0.0;
 
   /// Which of the camera's parameters (camera.param_name(i)) were estimated.

@@ -41,32 +41,95 @@ std::string fmt(const char* format, double value) {
   return buffer;
 }
 
-// Matplotlib's "tab10" in BGR: ten colours that stay apart on white; views beyond ten
-// repeat them, which the legend's names disambiguate.
-cv::Scalar view_colour(std::size_t view) {
-  static const cv::Scalar kPalette[] = {
-      {180, 119, 31}, {14, 127, 255}, {44, 160, 44},  {40, 39, 214},   {189, 103, 148},
-      {75, 86, 140},  {194, 119, 227}, {127, 127, 127}, {34, 189, 188}, {207, 190, 23}};
-  return kPalette[view % 10];
-}
-
-void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.45,
-          const cv::Scalar& colour = kBlack, int thickness = 1) {
-  cv::putText(img, s, at, kFont, scale, colour, thickness, cv::LINE_AA);
-}
+// Matplotlib's "tab10" in BGR without its grey, which marks the "other" views.
+constexpr int kPaletteSize = 9;
+const cv::Scalar kPalette[kPaletteSize] = {
+    {180, 119, 31}, {14, 127, 255}, {44, 160, 44},  {40, 39, 214},  {189, 103, 148},
+    {75, 86, 140},  {194, 119, 227}, {34, 189, 188}, {207, 190, 23}};
+const cv::Scalar kOtherViews(170, 170, 170);
 
 int text_width(const std::string& s, double scale = 0.45) {
   int baseline = 0;
   return cv::getTextSize(s, kFont, scale, 1, &baseline).width;
 }
 
-// Text on a filled box, readable over any colour map or photograph.
-void label(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.45) {
+// A picture and the text it holds. Every piece of text goes through text() or place(),
+// which record its bounding box, so that the tests can check that no two overlap
+// (PictureText, report.h); place() draws a label only where it overlaps no earlier one.
+struct Canvas {
+  cv::Mat img;
+  PictureText* out = nullptr;
+  std::vector<cv::Rect> boxes;
+
+  Canvas(int rows, int cols, PictureText* text_out) : img(rows, cols, CV_8UC3, kWhite), out(text_out) {
+    if (out) *out = PictureText{};
+  }
+
+  // The box of `s` drawn with its baseline starting at `at` (boxed: with a margin).
+  static cv::Rect box_of(const std::string& s, cv::Point at, double scale, bool boxed) {
+    int baseline = 0;
+    const cv::Size size = cv::getTextSize(s, kFont, scale, 1, &baseline);
+    const int m = boxed ? 2 : 0;
+    return {at.x - m, at.y - size.height - m, size.width + 2 * m, size.height + baseline + 2 * m};
+  }
+  bool free(const cv::Rect& box) const {
+    if (box.x < 0 || box.y < 0 || box.x + box.width > img.cols || box.y + box.height > img.rows) {
+      return false;
+    }
+    for (const cv::Rect& b : boxes) {
+      if ((b & box).area() > 0) return false;
+    }
+    return true;
+  }
+  void record(const std::string& s, const cv::Rect& box) {
+    boxes.push_back(box);
+    if (out) out->labels.push_back({s, box});
+  }
+  // Text at a fixed place (titles, ticks, legends); a box on white under `boxed` text.
+  cv::Rect text(const std::string& s, cv::Point at, double scale = 0.45,
+                const cv::Scalar& colour = kBlack, int thickness = 1, bool boxed = false) {
+    const cv::Rect box = box_of(s, at, scale, boxed);
+    if (boxed) cv::rectangle(img, box, kWhite, cv::FILLED);
+    cv::putText(img, s, at, kFont, scale, colour, thickness, cv::LINE_AA);
+    record(s, box);
+    return box;
+  }
+  // A boxed label at the first of `candidates` (baseline-left points) where it overlaps no
+  // earlier text; false (nothing drawn) when there is none.
+  bool place(const std::string& s, const std::vector<cv::Point>& candidates, double scale,
+             cv::Point* where = nullptr) {
+    for (const cv::Point& at : candidates) {
+      if (!free(box_of(s, at, scale, true))) continue;
+      text(s, at, scale, kBlack, 1, true);
+      if (where) *where = at;
+      return true;
+    }
+    return false;
+  }
+  void legend(const std::string& s) {
+    if (out) out->legend.push_back(s);
+  }
+};
+
+// Baseline-left points that put a label of `size` around `p`: beside it first, then on
+// rings of growing radius (up to `max_radius` px), so that a crowded spot still gets it
+// close by.
+std::vector<cv::Point> around(cv::Point2d p, cv::Size size, int max_radius) {
+  std::vector<cv::Point> at;
+  const cv::Point centred(int(p.x) - size.width / 2, int(p.y) + size.height / 2);
+  at.push_back(centred);
+  for (int r = 8; r <= max_radius; r += 8) {
+    for (int k = 0; k < 12; ++k) {
+      const double a = 2 * M_PI * k / 12;
+      at.push_back(centred + cv::Point(int(std::lround(r * std::cos(a) * 1.6)), int(std::lround(r * std::sin(a)))));
+    }
+  }
+  return at;
+}
+
+cv::Size text_size(const std::string& s, double scale) {
   int baseline = 0;
-  const cv::Size size = cv::getTextSize(s, kFont, scale, 1, &baseline);
-  cv::rectangle(img, cv::Rect(at.x - 2, at.y - size.height - 3, size.width + 4, size.height + baseline + 5),
-                kWhite, cv::FILLED);
-  text(img, s, at, scale);
+  return cv::getTextSize(s, kFont, scale, 1, &baseline);
 }
 
 void cross(cv::Mat& img, cv::Point2d p, int half, const cv::Scalar& colour, int thickness = 1) {
@@ -104,26 +167,37 @@ struct Axes {
   bool contains(double x, double y) const { return x >= x0 && x <= x1 && y >= y0 && y <= y1; }
 };
 
-// Frame, grid lines and tick labels at nice steps, axis names.
-void draw_axes(cv::Mat& img, const Axes& a, const std::string& x_name, const std::string& y_name,
+// Frame, grid lines and tick labels at nice steps, axis names. A tick label that would
+// touch its neighbour is left out.
+void draw_axes(Canvas& c, const Axes& a, const std::string& x_name, const std::string& y_name,
                bool y_ticks = true) {
   const double sx = nice_step(a.x1 - a.x0), sy = nice_step(a.y1 - a.y0);
   for (double x = std::ceil(a.x0 / sx) * sx; x <= a.x1 + 1e-9 * sx; x += sx) {
     const cv::Point2d p = a.to_px(x, a.y0);
-    cv::line(img, cv::Point2d(p.x, a.area.y), p, kLightGrey, 1);
+    cv::line(c.img, cv::Point2d(p.x, a.area.y), p, kLightGrey, 1);
     const std::string s = fmt("%g", std::abs(x) < 1e-9 * sx ? 0.0 : x);
-    text(img, s, cv::Point(int(p.x) - text_width(s, 0.4) / 2, int(p.y) + 16), 0.4);
+    const cv::Point at(int(p.x) - text_width(s, 0.4) / 2, int(p.y) + 16);
+    if (c.free(Canvas::box_of(s, at, 0.4, false))) c.text(s, at, 0.4);
   }
   for (double y = std::ceil(a.y0 / sy) * sy; y_ticks && y <= a.y1 + 1e-9 * sy; y += sy) {
     const cv::Point2d p = a.to_px(a.x0, y);
-    cv::line(img, p, cv::Point2d(a.area.x + a.area.width, p.y), kLightGrey, 1);
+    cv::line(c.img, p, cv::Point2d(a.area.x + a.area.width, p.y), kLightGrey, 1);
     const std::string s = fmt("%g", std::abs(y) < 1e-9 * sy ? 0.0 : y);
-    text(img, s, cv::Point(int(p.x) - text_width(s, 0.4) - 5, int(p.y) + 4), 0.4);
+    const cv::Point at(int(p.x) - text_width(s, 0.4) - 5, int(p.y) + 4);
+    if (c.free(Canvas::box_of(s, at, 0.4, false))) c.text(s, at, 0.4);
   }
-  cv::rectangle(img, a.area, kBlack, 1);
-  text(img, x_name, cv::Point(a.area.x + a.area.width / 2 - text_width(x_name) / 2,
-                              a.area.y + a.area.height + 36));
-  text(img, y_name, cv::Point(a.area.x - 10, a.area.y - 10));
+  cv::rectangle(c.img, a.area, kBlack, 1);
+  c.text(x_name, cv::Point(a.area.x + a.area.width / 2 - text_width(x_name) / 2,
+                           a.area.y + a.area.height + 36));
+  if (!y_name.empty()) c.text(y_name, cv::Point(a.area.x - 10, a.area.y - 10));
+}
+
+// `s` cut to at most `width` pixels at `scale`, with "~" where it was cut.
+std::string fit_text(const std::string& s, int width, double scale) {
+  if (text_width(s, scale) <= width) return s;
+  std::string cut = s;
+  while (!cut.empty() && text_width(cut + "~", scale) > width) cut.pop_back();
+  return cut + "~";
 }
 
 bool is_outlier(const ViewResult& v, int k) {
@@ -159,6 +233,52 @@ int worst_view(const CalibrationResult& result) {
   return worst;
 }
 
+// The colour of each view: its own for the highlighted views (highlighted_views()),
+// grey for the others.
+std::vector<cv::Scalar> view_colours(const CalibrationResult& result) {
+  std::vector<cv::Scalar> colours(result.views.size(), kOtherViews);
+  const std::vector<int> shown = highlighted_views(result);
+  for (std::size_t k = 0; k < shown.size(); ++k) colours[shown[k]] = kPalette[k % kPaletteSize];
+  return colours;
+}
+
+// The legend's line for view i: number, name (cut to `width` px), outliers or "skipped".
+std::string legend_entry(const CalibrationResult& result, int i, int width, double scale) {
+  const ViewResult& v = result.views[i];
+  std::string tail;
+  if (!v.used) tail = " (skipped)";
+  else if (v.num_outliers > 0) tail = " (" + std::to_string(v.num_outliers) + ")";
+  const std::string head = std::to_string(i + 1) + " ";
+  return head + fit_text(v.name, width - text_width(head + tail, scale), scale) + tail;
+}
+
+// Draws the legend of the view colours from `top` down in the column at `x`: one line per
+// highlighted view, then how many other views are drawn grey. Returns the y below it.
+int draw_view_legend(Canvas& c, const CalibrationResult& result, int x, int top, int width,
+                     const std::string& heading) {
+  const std::vector<int> shown = highlighted_views(result);
+  const std::vector<cv::Scalar> colours = view_colours(result);
+  const double scale = 0.4;
+  c.text(heading, cv::Point(x, top), 0.45);
+  int y = top + 20;
+  for (const int i : shown) {
+    cv::circle(c.img, cv::Point(x + 6, y - 4), 4, colours[i], cv::FILLED, cv::LINE_AA);
+    const std::string entry = legend_entry(result, i, width - 16, scale);
+    c.text(entry, cv::Point(x + 16, y), scale);
+    c.legend(entry);
+    y += 17;
+  }
+  const int others = static_cast<int>(result.views.size() - shown.size());
+  if (others > 0) {
+    cv::circle(c.img, cv::Point(x + 6, y - 4), 4, kOtherViews, cv::FILLED, cv::LINE_AA);
+    const std::string entry = std::to_string(others) + " other views (grey)";
+    c.text(entry, cv::Point(x + 16, y), scale);
+    c.legend(entry);
+    y += 17;
+  }
+  return y;
+}
+
 }  // namespace
 
 const std::vector<std::string>& report_picture_names() {
@@ -184,19 +304,38 @@ cv::Size report_image_size(const std::vector<View>& views, const CalibrationResu
   return {side(half_w), side(half_h)};
 }
 
-double residual_sigma_px(const CalibrationResult& result) {
-  double ssr = 0.0;
-  int n = 0;
-  for (const ViewResult& v : result.views) {
-    if (!v.used) continue;
-    for (std::size_t k = 0; k < v.residuals.size(); ++k) {
-      if (is_outlier(v, static_cast<int>(k))) continue;
-      ssr += v.residuals[k].squaredNorm();
-      ++n;
-    }
+std::vector<int> highlighted_views(const CalibrationResult& result) {
+  std::vector<int> shown;
+  const int n = static_cast<int>(result.views.size());
+  if (n <= kPaletteSize) {
+    for (int i = 0; i < n; ++i) shown.push_back(i);
+    return shown;
   }
-  const int dof = 2 * n - result.num_free_parameters;
-  return dof > 0 ? std::sqrt(ssr / dof) : 0.0;
+  // The used views with the largest RMS (the ones worth telling apart), in view order.
+  std::vector<int> used;
+  for (int i = 0; i < n; ++i) {
+    if (result.views[i].used) used.push_back(i);
+  }
+  std::stable_sort(used.begin(), used.end(), [&](int x, int y) {
+    return result.views[x].rms_px > result.views[y].rms_px;
+  });
+  used.resize(std::min<std::size_t>(used.size(), kPaletteSize - 1));
+  std::sort(used.begin(), used.end());
+  return used;
+}
+
+std::string point_counts_text(const CalibrationResult& result) {
+  return std::to_string(result.num_points_all) + " points in " +
+         std::to_string(result.num_used_views) + " views: " + std::to_string(result.num_points) +
+         " inliers, " + std::to_string(result.num_outliers) + " outliers rejected";
+}
+
+std::string noise_text(const CalibrationResult& result) {
+  std::string s = "sigma " + fmt("%.3g", result.sigma_px) + " px per axis (inliers)";
+  if (result.robust_sigma_px > 0) {
+    s += "; robust sigma " + fmt("%.3g", result.robust_sigma_px) + " px (outlier threshold unit)";
+  }
+  return s;
 }
 
 std::vector<int> flagged_views(const CalibrationResult& result) {
@@ -214,73 +353,82 @@ std::vector<int> flagged_views(const CalibrationResult& result) {
   return flagged;
 }
 
-cv::Mat draw_residuals(const CalibrationResult& result) {
-  cv::Mat img(720, 940, CV_8UC3, kWhite);
-  const double sigma = residual_sigma_px(result);
+cv::Mat draw_residuals(const CalibrationResult& result, PictureText* text_out) {
+  Canvas c(740, 960, text_out);
+  const double sigma = result.sigma_px;
   // The axes hold every inlier (and at least 4 sigma); outliers beyond them become arrows
   // at the border, so that one wild point does not squash the cloud to a dot.
   double range = std::max(4.0 * sigma, 0.05);
-  int outliers = 0, points = 0;
   for (const ViewResult& v : result.views) {
     for (std::size_t k = 0; k < v.residuals.size(); ++k) {
-      ++points;
-      if (is_outlier(v, int(k))) {
-        ++outliers;
-      } else {
-        range = std::max(range, v.residuals[k].cwiseAbs().maxCoeff());
-      }
+      if (!is_outlier(v, int(k))) range = std::max(range, v.residuals[k].cwiseAbs().maxCoeff());
     }
   }
   range = std::ceil(range * 1.1 / nice_step(range)) * nice_step(range);
-  const Axes axes{cv::Rect(80, 60, 600, 600), -range, range, -range, range};
-  draw_axes(img, axes, "du (px)", "dv (px), observed - projected");
-  text(img, "Residuals: " + std::to_string(points) + " points, " + std::to_string(outliers) +
-                " outliers (x); circle: 1 sigma = " + fmt("%.3g px", sigma),
-       cv::Point(80, 28), 0.55);
+  const Axes axes{cv::Rect(80, 70, 600, 600), -range, range, -range, range};
+  c.text("Residuals: " + point_counts_text(result) + " (x)", cv::Point(20, 22), 0.5);
+  c.text("circle: sigma = " + fmt("%.3g px", sigma) + " per axis (inliers)", cv::Point(20, 42), 0.45);
+  draw_axes(c, axes, "du (px)", "dv (px), observed - projected");
+  // The legend first: the arrow labels go where they do not cover it.
+  draw_view_legend(c, result, 710, 80, 240, "view (outliers)");
 
+  const std::vector<cv::Scalar> colours = view_colours(result);
   const double px_per_unit = axes.area.width / (2 * range);
-  cv::circle(img, axes.to_px(0, 0), int(std::lround(sigma * px_per_unit)), kBlack, 1, cv::LINE_AA);
-  cv::line(img, axes.to_px(-range, 0), axes.to_px(range, 0), kGrey, 1);
-  cv::line(img, axes.to_px(0, -range), axes.to_px(0, range), kGrey, 1);
-  for (std::size_t i = 0; i < result.views.size(); ++i) {
+  cv::line(c.img, axes.to_px(-range, 0), axes.to_px(range, 0), kGrey, 1);
+  cv::line(c.img, axes.to_px(0, -range), axes.to_px(0, range), kGrey, 1);
+  // Grey views first, so that the highlighted ones stay on top.
+  std::vector<std::size_t> order(result.views.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_partition(order.begin(), order.end(), [&](std::size_t i) { return colours[i] == kOtherViews; });
+  struct Arrow {
+    cv::Point2d tail;
+    double length;
+  };
+  std::vector<Arrow> arrows;
+  for (const std::size_t i : order) {
     const ViewResult& v = result.views[i];
     for (std::size_t k = 0; k < v.residuals.size(); ++k) {
       // Image v grows downwards; the plot keeps that sense (dv > 0 drawn down) so that
       // the cloud has the orientation of the image.
       const double du = v.residuals[k].x(), dv = -v.residuals[k].y();
       if (!is_outlier(v, int(k))) {
-        cv::circle(img, axes.to_px(du, dv), 2, view_colour(i), cv::FILLED, cv::LINE_AA);
+        cv::circle(c.img, axes.to_px(du, dv), 2, colours[i], cv::FILLED, cv::LINE_AA);
       } else if (axes.contains(du, dv)) {
-        cross(img, axes.to_px(du, dv), 5, view_colour(i), 2);
+        cross(c.img, axes.to_px(du, dv), 5, colours[i], 2);
       } else {
         // Arrow from inside the border towards the point.
         const double s = range / std::max(std::abs(du), std::abs(dv));
         const cv::Point2d tip = axes.to_px(du * s, dv * s);
         const cv::Point2d tail = axes.to_px(du * s * 0.9, dv * s * 0.9);
-        cv::arrowedLine(img, tail, tip, view_colour(i), 2, cv::LINE_AA, 0, 0.4);
-        label(img, fmt("%.1f px", v.residuals[k].norm()), tail + cv::Point2d(4, -4), 0.35);
+        cv::arrowedLine(c.img, tail, tip, colours[i], 2, cv::LINE_AA, 0, 0.4);
+        arrows.push_back({tail, v.residuals[k].norm()});
       }
     }
   }
-  // Legend: one line per view with its outlier count.
-  int y = 70;
-  text(img, "view (outliers)", cv::Point(700, y - 16), 0.45);
-  for (std::size_t i = 0; i < result.views.size() && y < 700; ++i, y += 17) {
-    const ViewResult& v = result.views[i];
-    cv::circle(img, cv::Point(706, y - 4), 4, view_colour(i), cv::FILLED, cv::LINE_AA);
-    std::string name = v.name.size() > 22 ? v.name.substr(0, 21) + "~" : v.name;
-    if (!v.used) name += " (skipped)";
-    else if (v.num_outliers > 0) name += " (" + std::to_string(v.num_outliers) + ")";
-    text(img, name, cv::Point(716, y), 0.4);
+  // Over the points, so that a dense cloud does not hide it.
+  cv::circle(c.img, axes.to_px(0, 0), int(std::lround(sigma * px_per_unit)), kBlack, 2, cv::LINE_AA);
+  // The longest arrows get their labels first; a label that finds no free place near its
+  // arrow is left out, and counted.
+  std::stable_sort(arrows.begin(), arrows.end(), [](const Arrow& x, const Arrow& y) { return x.length > y.length; });
+  int unlabelled = 0;
+  for (const Arrow& arrow : arrows) {
+    const std::string s = fmt("%.1f px", arrow.length);
+    if (!c.place(s, around(arrow.tail, text_size(s, 0.35), 24), 0.35)) ++unlabelled;
   }
-  return img;
+  if (unlabelled > 0) {
+    c.text(std::to_string(unlabelled) + " of " + std::to_string(arrows.size()) +
+               " arrows unlabelled (no room)",
+           cv::Point(710, 730), 0.4);
+  }
+  return c.img;
 }
 
-cv::Mat draw_view_rms(const CalibrationResult& result) {
+cv::Mat draw_view_rms(const CalibrationResult& result, PictureText* text_out) {
   const int n = static_cast<int>(result.views.size());
-  const int row = 22, top = 50, left = 200, width = 480;
-  cv::Mat img(top + row * std::max(n, 1) + 50, left + width + 130, CV_8UC3, kWhite);
+  const int row = 22, top = 70, left = 200, width = 480;
+  Canvas c(top + row * std::max(n, 1) + 50, left + width + 140, text_out);
   const std::vector<int> flagged = flagged_views(result);
+  const std::vector<cv::Scalar> colours = view_colours(result);
   std::vector<double> used_rms;
   for (const ViewResult& v : result.views) {
     if (v.used) used_rms.push_back(v.rms_px);
@@ -295,36 +443,42 @@ cv::Mat draw_view_rms(const CalibrationResult& result) {
   const double x1 = std::ceil(std::max(max_rms, 2.0 * median) * 1.05 / nice_step(max_rms)) *
                     nice_step(max_rms);
   const Axes axes{cv::Rect(left, top, width, row * std::max(n, 1)), 0.0, x1, 0.0, double(std::max(n, 1))};
-  text(img, "RMS per view (px); red: above twice the median; (k x): k outliers", cv::Point(10, 25), 0.5);
-  draw_axes(img, axes, "RMS (px per point)", "", false);
+  c.text("RMS per view over its inliers (px); red: above 2 x median; (k x): k outliers",
+         cv::Point(10, 22), 0.5);
+  if (median > 0) {
+    // Above the axes, on a line of their own so that they never cover each other.
+    const int xm = int(axes.to_px(median, 0).x), x2 = int(axes.to_px(2.0 * median, 0).x);
+    dashed_line(c.img, cv::Point(xm, top), cv::Point(xm, top + axes.area.height), kBlack);
+    dashed_line(c.img, cv::Point(x2, top), cv::Point(x2, top + axes.area.height), kRed);
+    const std::string m = "median " + fmt("%.3g", median), m2 = "2 x median";
+    const cv::Rect mb = c.text(m, cv::Point(xm - text_width(m, 0.4) / 2, top - 24), 0.4);
+    const cv::Point at2(std::max(x2 - text_width(m2, 0.4) / 2, mb.x + mb.width + 6), top - 24);
+    if (c.free(Canvas::box_of(m2, at2, 0.4, false))) {
+      c.text(m2, at2, 0.4, kRed);
+    } else {
+      c.text(m2, cv::Point(x2 - text_width(m2, 0.4) / 2, top - 6), 0.4, kRed);
+    }
+  }
+  draw_axes(c, axes, "RMS (px per inlier)", "", false);
   for (int i = 0; i < n; ++i) {
     const ViewResult& v = result.views[i];
     const int y = top + i * row;
-    std::string name = std::to_string(i + 1) + " " + v.name;
-    if (name.size() > 26) name = name.substr(0, 25) + "~";
-    text(img, name, cv::Point(left - 8 - text_width(name, 0.4), y + 15), 0.4);
+    const std::string name = fit_text(std::to_string(i + 1) + " " + v.name, left - 14, 0.4);
+    c.text(name, cv::Point(left - 8 - text_width(name, 0.4), y + 15), 0.4);
     if (!v.used) {
-      text(img, "skipped", cv::Point(left + 6, y + 15), 0.4, kGrey);
+      c.text("skipped", cv::Point(left + 6, y + 15), 0.4, kGrey);
       continue;
     }
     const bool bad = std::find(flagged.begin(), flagged.end(), i) != flagged.end();
     const cv::Point2d end = axes.to_px(v.rms_px, 0);
-    cv::rectangle(img, cv::Point(left, y + 4), cv::Point(int(end.x), y + row - 4),
-                  bad ? kRed : view_colour(i), cv::FILLED);
+    cv::rectangle(c.img, cv::Point(left, y + 4), cv::Point(int(end.x), y + row - 4),
+                  bad ? kRed : colours[i], cv::FILLED);
     std::string value = fmt("%.3f", v.rms_px);
     if (v.num_outliers > 0) value += " (" + std::to_string(v.num_outliers) + " x)";
     if (bad) value += " !";
-    text(img, value, cv::Point(int(end.x) + 5, y + 15), 0.4, bad ? kRed : kBlack);
+    c.text(value, cv::Point(int(end.x) + 5, y + 15), 0.4, bad ? kRed : kBlack);
   }
-  if (median > 0) {
-    dashed_line(img, cv::Point(int(axes.to_px(median, 0).x), top),
-                cv::Point(int(axes.to_px(median, 0).x), top + axes.area.height), kBlack);
-    text(img, "median", cv::Point(int(axes.to_px(median, 0).x) - 20, top - 5), 0.4);
-    const int x2 = int(axes.to_px(2.0 * median, 0).x);
-    dashed_line(img, cv::Point(x2, top), cv::Point(x2, top + axes.area.height), kRed);
-    text(img, "2 x median", cv::Point(x2 - 30, top - 5), 0.4, kRed);
-  }
-  return img;
+  return c.img;
 }
 
 std::vector<bool> uncovered_cells(const std::vector<View>& views, cv::Size image_size, int cols,
@@ -343,56 +497,64 @@ std::vector<bool> uncovered_cells(const std::vector<View>& views, cv::Size image
 }
 
 cv::Mat draw_coverage(const std::vector<View>& views, const CalibrationResult& result,
-                      cv::Size image_size, int cols, int rows) {
+                      cv::Size image_size, int cols, int rows, PictureText* text_out) {
   const double s = frame_scale(image_size);
-  const cv::Rect frame(20, 50, int(image_size.width * s), int(image_size.height * s));
-  cv::Mat img(frame.y + frame.height + 40, frame.x + frame.width + 20, CV_8UC3, kWhite);
+  const cv::Rect frame(20, 72, int(image_size.width * s), int(image_size.height * s));
+  Canvas c(std::max(frame.y + frame.height + 20, 300), std::max(900, frame.x + frame.width + 270), text_out);
   const std::vector<bool> empty = uncovered_cells(views, image_size, cols, rows);
-  const auto cell = [&](int r, int c) {
-    return cv::Rect(cv::Point(frame.x + frame.width * c / cols, frame.y + frame.height * r / rows),
-                    cv::Point(frame.x + frame.width * (c + 1) / cols, frame.y + frame.height * (r + 1) / rows));
+  const auto cell = [&](int r, int col) {
+    return cv::Rect(cv::Point(frame.x + frame.width * col / cols, frame.y + frame.height * r / rows),
+                    cv::Point(frame.x + frame.width * (col + 1) / cols, frame.y + frame.height * (r + 1) / rows));
   };
   int missing = 0;
   for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < cols; ++c) {
-      const cv::Rect box = cell(r, c);
-      if (empty[std::size_t(r) * cols + c]) {
+    for (int col = 0; col < cols; ++col) {
+      const cv::Rect box = cell(r, col);
+      if (empty[std::size_t(r) * cols + col]) {
         ++missing;
-        cv::rectangle(img, box, cv::Scalar(200, 200, 255), cv::FILLED);
+        cv::rectangle(c.img, box, cv::Scalar(200, 200, 255), cv::FILLED);
         // Hatching, so that the shading survives a grey-scale print.
         for (int d = 0; d < box.width + box.height; d += 8) {
-          cv::line(img, box.tl() + cv::Point(std::min(d, box.width), std::max(0, d - box.width)),
+          cv::line(c.img, box.tl() + cv::Point(std::min(d, box.width), std::max(0, d - box.width)),
                    box.tl() + cv::Point(std::max(0, d - box.height), std::min(d, box.height)),
                    cv::Scalar(150, 150, 235), 1);
         }
       }
-      cv::rectangle(img, box, kLightGrey, 1);
+      cv::rectangle(c.img, box, kLightGrey, 1);
     }
   }
-  cv::rectangle(img, frame, kBlack, 1);
-  int corners = 0;
+  cv::rectangle(c.img, frame, kBlack, 1);
+  const std::vector<cv::Scalar> colours = view_colours(result);
+  int skipped_corners = 0;
   for (std::size_t i = 0; i < views.size(); ++i) {
     const ViewResult* vr = i < result.views.size() ? &result.views[i] : nullptr;
-    for (std::size_t k = 0; k < views[i].image_points.size(); ++k, ++corners) {
+    const bool used = vr && vr->used;
+    for (std::size_t k = 0; k < views[i].image_points.size(); ++k) {
       const cv::Point2d p(frame.x + (views[i].image_points[k].x() + 0.5) * s,
                           frame.y + (views[i].image_points[k].y() + 0.5) * s);
-      if (vr && is_outlier(*vr, int(k))) {
-        cross(img, p, 5, kRed, 2);
+      if (!used) {
+        ++skipped_corners;
+        cv::circle(c.img, p, 2, kGrey, 1, cv::LINE_AA);
+      } else if (is_outlier(*vr, int(k))) {
+        cross(c.img, p, 5, kRed, 2);
       } else {
-        cv::circle(img, p, 2, view_colour(i), cv::FILLED, cv::LINE_AA);
+        cv::circle(c.img, p, 2, i < colours.size() ? colours[i] : kOtherViews, cv::FILLED, cv::LINE_AA);
       }
     }
   }
   const bool estimated = result.camera.image_width() <= 0;
-  text(img, "Coverage: " + std::to_string(corners) + " corners of " + std::to_string(views.size()) +
-                " views; " + std::to_string(missing) + " of " + std::to_string(cols * rows) +
-                " cells not reached (shaded)",
-       cv::Point(20, 22), 0.5);
-  text(img, std::to_string(image_size.width) + " x " + std::to_string(image_size.height) + " px" +
-                (estimated ? " (image size unknown: frame estimated from the corners)" : "") +
-                "; red x: outliers; the distortion is poorly known where no corner was",
-       cv::Point(20, 42), 0.4);
-  return img;
+  c.text("Coverage: " + std::to_string(missing) + " of " + std::to_string(cols * rows) +
+             " cells reached by no corner (shaded)",
+         cv::Point(20, 20), 0.5);
+  c.text(point_counts_text(result) + " (red x)", cv::Point(20, 40), 0.4);
+  c.text(std::to_string(image_size.width) + " x " + std::to_string(image_size.height) + " px" +
+             (estimated ? " (image size unknown: frame estimated from the corners)" : "") +
+             (skipped_corners > 0 ? "; " + std::to_string(skipped_corners) + " corners of skipped views (grey o)"
+                                  : std::string()) +
+             "; the distortion is poorly known where no corner was",
+         cv::Point(20, 58), 0.4);
+  draw_view_legend(c, result, frame.x + frame.width + 15, frame.y + 12, 240, "view (outliers)");
+  return c.img;
 }
 
 cv::Mat distortion_displacement(const Camera& camera, cv::Size image_size) {
@@ -412,7 +574,8 @@ cv::Mat distortion_displacement(const Camera& camera, cv::Size image_size) {
   return d;
 }
 
-cv::Mat draw_distortion(const Camera& camera, cv::Size image_size) {
+cv::Mat draw_distortion(const Camera& camera, cv::Size image_size, const std::vector<View>& views,
+                        PictureText* text_out) {
   const double s = frame_scale(image_size);
   const cv::Size shown(std::max(1, int(image_size.width * s)), std::max(1, int(image_size.height * s)));
   // Computed at the shown resolution (pixel centres mapped back to the image).
@@ -436,11 +599,53 @@ cv::Mat draw_distortion(const Camera& camera, cv::Size image_size) {
   d.convertTo(scaled, CV_8UC1, 255.0 / top);
   cv::applyColorMap(scaled, colours, cv::COLORMAP_VIRIDIS);
   colours.setTo(cv::Scalar(190, 190, 190), ~valid);
+  // Outside the convex hull of the corners the model is extrapolated: shown paler, and
+  // the largest displacement inside the hull said apart from the one beyond it.
+  std::vector<cv::Point> corners, hull;
+  for (const View& v : views) {
+    for (const Eigen::Vector2d& p : v.image_points) {
+      corners.emplace_back(int(std::lround((p.x() + 0.5) * s - 0.5)), int(std::lround((p.y() + 0.5) * s - 0.5)));
+    }
+  }
+  if (corners.size() >= 3) cv::convexHull(corners, hull);
+  cv::Mat measured(shown, CV_8UC1, cv::Scalar(hull.size() >= 3 ? 0 : 255));
+  if (hull.size() >= 3) cv::fillConvexPoly(measured, hull, cv::Scalar(255));
+  const cv::Mat extrapolated = valid & ~measured;
+  double max_measured = 0.0;
+  if (cv::countNonZero(valid & measured) > 0) {
+    cv::minMaxLoc(d, nullptr, &max_measured, nullptr, nullptr, valid & measured);
+  }
+  const bool has_extrapolated = hull.size() >= 3 && cv::countNonZero(extrapolated) > 0;
+  if (has_extrapolated) {
+    cv::Mat pale;
+    cv::addWeighted(colours, 0.45, cv::Mat(colours.size(), colours.type(), kWhite), 0.55, 0, pale);
+    pale.copyTo(colours, extrapolated);
+  }
 
-  const cv::Rect frame(20, 50, shown.width, shown.height);
-  cv::Mat img(frame.y + frame.height + 20, std::max(760, frame.x + frame.width + 110), CV_8UC3, kWhite);
+  const cv::Rect frame(20, 66, shown.width, shown.height);
+  Canvas c(frame.y + frame.height + 40, std::max(760, frame.x + frame.width + 110), text_out);
+  cv::Mat& img = c.img;
   colours.copyTo(img(frame));
   cv::Mat view = img(frame);
+  const cv::Point origin = frame.tl();
+  // The titles first: the contour labels and the ticks go where they leave them free.
+  c.text("Distortion: |distorted - ideal pixel|, up to " + fmt("%.3g", max_measured) +
+             " px where corners were",
+         cv::Point(20, 20), 0.5);
+  c.text(std::string(has_extrapolated ? fmt("%.3g", max_d) + " px extrapolated (pale, beyond the dashed hull "
+                                                           "of the corners)"
+                                      : std::string("no pixel beyond the corners' hull")) +
+             (cv::countNonZero(~valid) > 0 ? "; grey: outside the valid region" : ""),
+         cv::Point(20, 40), 0.4);
+  c.text("over the " + std::to_string(image_size.width) + " x " +
+             std::to_string(image_size.height) +
+             " image; white lines: contours in px; x: principal point",
+         cv::Point(20, 57), 0.4);
+  if (has_extrapolated) {
+    for (std::size_t k = 0; k < hull.size(); ++k) {
+      dashed_line(view, hull[k], hull[(k + 1) % hull.size()], kBlack);
+    }
+  }
   const Intrinsics K = camera.intrinsics();
   static const double kLevels[] = {0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000};
   std::vector<double> drawn;
@@ -472,7 +677,12 @@ cv::Mat draw_distortion(const Camera& camera, cv::Size image_size) {
         }
       }
     }
-    if (at.x >= 0) label(view, fmt("%g", level), at + cv::Point(3, -3), 0.38);
+    if (at.x >= 0) {
+      const std::string s = fmt("%g", level);
+      const cv::Point p = origin + at + cv::Point(3, -3);
+      c.place(s, {p, p + cv::Point(-text_width(s, 0.38) - 6, 0), p + cv::Point(0, 14),
+                  p + cv::Point(-text_width(s, 0.38) - 6, 14)}, 0.38);
+    }
     drawn.push_back(level);
   }
   cross(img, cv::Point2d(frame.x + (K.cx + 0.5) * s, frame.y + (K.cy + 0.5) * s), 6, kWhite, 2);
@@ -488,28 +698,24 @@ cv::Mat draw_distortion(const Camera& camera, cv::Size image_size) {
              cv::Scalar(v[0], v[1], v[2]));
   }
   cv::rectangle(img, bar, kBlack, 1);
-  int last_tick = -100;  // Ticks closer than a line of text would overprint each other.
+  // A tick whose label would touch an earlier one is left out (the top and 0 first).
   const auto tick = [&](double value) {
     const int y = bar.y + int(std::lround((1.0 - value / top) * (bar.height - 1)));
-    if (std::abs(y - last_tick) < 12) return;
-    last_tick = y;
+    const std::string s = fmt("%g", value);
+    const cv::Point at(bar.x + bar.width + 7, y + 4);
+    if (!c.free(Canvas::box_of(s, at, 0.38, false))) return;
     cv::line(img, cv::Point(bar.x + bar.width, y), cv::Point(bar.x + bar.width + 4, y), kBlack);
-    text(img, fmt("%g", value), cv::Point(bar.x + bar.width + 7, y + 4), 0.38);
+    c.text(s, at, 0.38);
   };
   tick(std::round(top * 10) / 10);
-  for (auto level = drawn.rbegin(); level != drawn.rend(); ++level) tick(*level);
   tick(0.0);
-  text(img, "px", cv::Point(bar.x, bar.y - 8), 0.4);
-  text(img, "Distortion: |distorted - ideal pixel|, up to " + fmt("%.3g", max_d) + " px",
-       cv::Point(20, 22), 0.5);
-  text(img, "over the " + std::to_string(image_size.width) + " x " +
-                std::to_string(image_size.height) +
-                " image; white lines: contours in px; x: principal point",
-       cv::Point(20, 42), 0.4);
-  return img;
+  for (auto level = drawn.rbegin(); level != drawn.rend(); ++level) tick(*level);
+  c.text("px", cv::Point(bar.x, bar.y + bar.height + 16), 0.4);
+  return c.img;
 }
 
-cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult& result) {
+cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult& result,
+                         PictureText* text_out) {
   // Each board's outline in the camera frame, projected on the X-Z plane.
   std::vector<std::vector<Eigen::Vector2d>> outlines(result.views.size());
   double x_min = 0, x_max = 0, z_max = 0;
@@ -546,9 +752,10 @@ cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult
   const double px_per_unit = std::min(700.0 / (x_max - x_min), 600.0 / (z_max + pad));
   const Axes axes{cv::Rect(80, 60, int((x_max - x_min) * px_per_unit), int((z_max + pad) * px_per_unit)),
                   x_min, x_max, -pad, z_max};
-  cv::Mat img(axes.area.y + axes.area.height + 60, axes.area.x + axes.area.width + 30, CV_8UC3, kWhite);
-  draw_axes(img, axes, "X (board units, right of the camera)", "Z (depth, board units)");
-  text(img, "Board poses seen from above (camera at the bottom, looking up)", cv::Point(80, 22), 0.5);
+  Canvas c(axes.area.y + axes.area.height + 80, std::max(760, axes.area.x + axes.area.width + 30), text_out);
+  cv::Mat& img = c.img;
+  c.text("Board poses seen from above (camera at the bottom, looking up)", cv::Point(20, 22), 0.5);
+  draw_axes(c, axes, "X (board units, right of the camera)", "Z (depth, board units)");
 
   const cv::Point2d camera = axes.to_px(0, 0);
   if (width > 0 && K.fx > 0) {
@@ -556,8 +763,16 @@ cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult
     dashed_line(img, camera, axes.to_px(fov_right, z_max), kGrey);
   }
   cv::circle(img, camera, 5, kBlack, cv::FILLED, cv::LINE_AA);
-  for (std::size_t i = 0; i < outlines.size(); ++i) {
+  const std::vector<cv::Scalar> colours = view_colours(result);
+  std::vector<cv::Point2d> centres(outlines.size());
+  int drawn = 0;
+  // Grey boards first, so that the highlighted ones stay on top.
+  std::vector<std::size_t> order(outlines.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_partition(order.begin(), order.end(), [&](std::size_t i) { return colours[i] == kOtherViews; });
+  for (const std::size_t i : order) {
     if (outlines[i].empty()) continue;
+    ++drawn;
     std::vector<cv::Point> poly;
     cv::Point2d centre(0, 0);
     for (const Eigen::Vector2d& p : outlines[i]) {
@@ -565,17 +780,50 @@ cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult
       poly.emplace_back(int(std::lround(q.x)), int(std::lround(q.y)));
       centre += q * 0.25;
     }
+    centres[i] = centre;
     cv::Mat overlay = img.clone();
-    cv::fillConvexPoly(overlay, poly, view_colour(i), cv::LINE_AA);
+    cv::fillConvexPoly(overlay, poly, colours[i], cv::LINE_AA);
     cv::addWeighted(overlay, 0.35, img, 0.65, 0, img);
-    cv::polylines(img, poly, true, view_colour(i), 2, cv::LINE_AA);
-    label(img, std::to_string(i + 1), cv::Point(int(centre.x) - 4, int(centre.y) + 5), 0.4);
+    cv::polylines(img, poly, true, colours[i], 2, cv::LINE_AA);
   }
+  // The numbers after every board, each on a free spot near its board's centre (a thin
+  // line to the centre when it had to move); those that find none are counted.
+  int unnumbered = 0;
+  for (std::size_t i = 0; i < outlines.size(); ++i) {
+    if (outlines[i].empty()) continue;
+    const std::string s = std::to_string(i + 1);
+    std::vector<cv::Point> candidates = around(centres[i], text_size(s, 0.4), 40);
+    // Inside the axes only: tick labels and names are outside.
+    candidates.erase(std::remove_if(candidates.begin(), candidates.end(), [&](cv::Point at) {
+                       const cv::Rect box = Canvas::box_of(s, at, 0.4, true);
+                       return (box & axes.area) != box;
+                     }), candidates.end());
+    cv::Point at;
+    if (!c.place(s, candidates, 0.4, &at)) {
+      ++unnumbered;
+      continue;
+    }
+    const cv::Rect box = Canvas::box_of(s, at, 0.4, true);
+    if (!box.contains(cv::Point(int(centres[i].x), int(centres[i].y)))) {
+      const cv::Point2d mid(box.x + box.width / 2.0, box.y + box.height / 2.0);
+      const cv::Point2d d = centres[i] - mid;
+      // From the box's edge (where the line leaves it) to the centre.
+      const double t = std::min(box.width / 2.0 / std::max(1e-9, std::abs(d.x)),
+                                box.height / 2.0 / std::max(1e-9, std::abs(d.y)));
+      cv::line(img, mid + d * std::min(1.0, t), centres[i], kBlack, 1, cv::LINE_AA);
+    }
+  }
+  const int bottom = axes.area.y + axes.area.height + 62;
+  c.text(std::to_string(drawn) + " boards of the " + std::to_string(result.num_used_views) +
+             " used views, numbered as in the table" +
+             (unnumbered > 0 ? "; " + std::to_string(unnumbered) + " numbers left out (no room)"
+                             : std::string()),
+         cv::Point(20, bottom), 0.4);
   return img;
 }
 
 cv::Mat draw_view_corners(const cv::Mat& image, const View& view, const ViewResult& view_result,
-                          const Camera& camera) {
+                          const Camera& camera, PictureText* text_out) {
   cv::Mat colour;
   if (image.channels() == 1) {
     cv::cvtColor(image, colour, cv::COLOR_GRAY2BGR);
@@ -585,27 +833,67 @@ cv::Mat draw_view_corners(const cv::Mat& image, const View& view, const ViewResu
     colour = image.clone();
   }
   if (colour.depth() != CV_8U) colour.convertTo(colour, CV_8U);
-  const int bar = 44;
-  cv::Mat img(colour.rows + bar, colour.cols, CV_8UC3, kWhite);
-  colour.copyTo(img(cv::Rect(0, bar, colour.cols, colour.rows)));
+  // The board's region (its corners with a margin), enlarged: at 640 x 480 a board's
+  // markers and magnified residuals are a blob otherwise.
+  const cv::Rect whole(0, 0, colour.cols, colour.rows);
+  cv::Rect region = whole;
+  if (!view.image_points.empty()) {
+    double x0 = view.image_points[0].x(), x1 = x0, y0 = view.image_points[0].y(), y1 = y0;
+    for (const Eigen::Vector2d& p : view.image_points) {
+      x0 = std::min(x0, p.x());
+      x1 = std::max(x1, p.x());
+      y0 = std::min(y0, p.y());
+      y1 = std::max(y1, p.y());
+    }
+    const double margin = std::max(20.0, 0.1 * std::max(x1 - x0, y1 - y0));
+    region = cv::Rect(cv::Point(int(std::floor(x0 - margin)), int(std::floor(y0 - margin))),
+                      cv::Point(int(std::ceil(x1 + margin)) + 1, int(std::ceil(y1 + margin)) + 1)) &
+             whole;
+    if (region.area() <= 0) region = whole;
+  }
+  const double scale = std::clamp(std::min(900.0 / std::max(1, region.width), 700.0 / std::max(1, region.height)),
+                                  std::min(1.0, 900.0 / std::max(1, std::max(colour.cols, colour.rows))), 4.0);
+  cv::Mat shown;
+  cv::resize(colour(region), shown, cv::Size(), scale, scale, scale > 1 ? cv::INTER_CUBIC : cv::INTER_AREA);
+  const int bar = 64;
+  Canvas c(shown.rows + bar, std::max(shown.cols, 760), text_out);
+  cv::Mat& img = c.img;
+  shown.copyTo(img(cv::Rect(0, bar, shown.cols, shown.rows)));
+  // Pixel centres: image pixel p is at (p - region corner + 0.5) * scale - 0.5 in `shown`.
+  const auto to_shown = [&](const Eigen::Vector2d& p) {
+    return cv::Point2d((p.x() - region.x + 0.5) * scale - 0.5, (p.y() - region.y + 0.5) * scale - 0.5 + bar);
+  };
   constexpr double kMagnify = 10.0;  // Residuals of a tenth of a pixel become visible.
+  const int mark = int(std::lround(std::clamp(3.0 * scale, 4.0, 10.0)));
+  const int thickness = scale >= 1.5 ? 2 : 1;
   for (std::size_t k = 0; k < view.image_points.size(); ++k) {
-    const cv::Point2d seen(view.image_points[k].x(), view.image_points[k].y() + bar);
-    cv::circle(img, seen, 4, kGreen, 1, cv::LINE_AA);
+    const cv::Point2d seen = to_shown(view.image_points[k]);
+    cv::circle(img, seen, mark, kGreen, thickness, cv::LINE_AA);
     const Eigen::Vector3d p = view_result.T_cam_board *
                               Eigen::Vector3d(view.board_points[k].x(), view.board_points[k].y(), 0.0);
     Eigen::Vector2d projected;
     if (!camera.project(p, &projected)) continue;
-    const cv::Point2d proj(projected.x(), projected.y() + bar);
-    cross(img, proj, 3, kRed, 1);
-    cv::line(img, proj, proj + (seen - proj) * kMagnify, cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
-    if (is_outlier(view_result, int(k))) cv::circle(img, seen, 10, kMagenta, 2, cv::LINE_AA);
+    const cv::Point2d proj = to_shown(projected);
+    cross(img, proj, mark - 1, kRed, thickness);
+    cv::line(img, proj, proj + (seen - proj) * kMagnify, cv::Scalar(0, 220, 255), thickness, cv::LINE_AA);
+    if (is_outlier(view_result, int(k))) cv::circle(img, seen, 2 * mark + 2, kMagenta, 2, cv::LINE_AA);
   }
-  text(img, "Worst view: " + view.name + ", RMS " + fmt("%.3f px", view_result.rms_px) + ", " +
-                std::to_string(view_result.num_outliers) + " outliers",
-       cv::Point(8, 18), 0.5);
-  text(img, "green o: detected; red +: reprojected; yellow: residual x10; magenta ring: outlier",
-       cv::Point(8, 37), 0.4);
+  c.text(fit_text("Worst view: " + view.name + ", RMS " + fmt("%.3f px", view_result.rms_px) +
+                      " over its inliers, " + fmt("%.3f px", view_result.rms_all_px) + " over all " +
+                      std::to_string(view_result.num_points) + " points, " +
+                      std::to_string(view_result.num_outliers) + " outliers",
+                  img.cols - 16, 0.5),
+         cv::Point(8, 18), 0.5);
+  c.text("green o: detected; red +: reprojected; yellow: residual x10; magenta ring: outlier",
+         cv::Point(8, 37), 0.4);
+  c.text(region == whole && scale == 1.0
+             ? std::string("the whole image")
+             : "the board's region (" + std::to_string(region.x) + ", " + std::to_string(region.y) +
+                   ") to (" + std::to_string(region.x + region.width) + ", " +
+                   std::to_string(region.y + region.height) + ") of the " +
+                   std::to_string(colour.cols) + " x " + std::to_string(colour.rows) +
+                   " image, shown " + fmt("%.2g", scale) + " times",
+         cv::Point(8, 56), 0.4);
   return img;
 }
 
@@ -622,7 +910,29 @@ std::string report_html(const std::vector<View>& views, const CalibrationResult&
   for (const std::string& note : options.notes) h << "<p>" << html_escape(note) << "</p>\n";
   h << "<p>camcalib " << kVersion << ": " << html_escape(result.message) << "</p>\n";
 
-  h << "<h2>Parameters (lens model " << html_escape(result.camera.model_name()) << ")</h2>\n";
+  // A short table of contents: the page is long with many views.
+  static const std::pair<const char*, const char*> kPictureTitles[] = {
+      {"residuals.png", "Residuals"},   {"view_rms.png", "RMS per view"},
+      {"coverage.png", "Coverage"},     {"distortion.png", "Distortion"},
+      {"poses.png", "Board poses"},     {"worst_view.png", "Worst view"}};
+  const auto picture_id = [](const std::string& picture) {
+    return "picture-" + picture.substr(0, picture.find('.'));
+  };
+  h << "<nav><ul>\n<li><a href=\"#parameters\">Parameters</a></li>\n"
+       "<li><a href=\"#numbers\">Residuals and outliers</a></li>\n"
+       "<li><a href=\"#views\">Views</a></li>\n<li><a href=\"#pictures\">Pictures</a>: ";
+  for (std::size_t i = 0; i < pictures.size(); ++i) {
+    std::string title = pictures[i];
+    for (const auto& [name, t] : kPictureTitles) {
+      if (pictures[i] == name) title = t;
+    }
+    h << (i ? ", " : "") << "<a href=\"#" << html_escape(picture_id(pictures[i])) << "\">"
+      << html_escape(title) << "</a>";
+  }
+  h << "</li>\n</ul></nav>\n";
+
+  h << "<h2 id=\"parameters\">Parameters (lens model " << html_escape(result.camera.model_name())
+    << ")</h2>\n";
   for (const std::string& warning : result.warnings) {
     h << "<p class=\"warning\">Warning: " << html_escape(warning) << "</p>\n";
   }
@@ -637,25 +947,31 @@ std::string report_html(const std::vector<View>& views, const CalibrationResult&
   h << "</table>\n";
   const cv::Size size = report_image_size(views, result);
   h << "<p>Image: " << size.width << " x " << size.height << " px"
-    << (result.camera.image_width() > 0 ? "" : " (not given: estimated from the corners)") << ".<br>\n"
+    << (result.camera.image_width() > 0 ? "" : " (not given: estimated from the corners)")
+    << ".</p>\n";
+  // The same numbers and words as the summary on stdout and the JSON file ("points",
+  // "inliers", "outliers", "sigma_px", "robust_sigma_px").
+  h << "<h2 id=\"numbers\">Residuals and outliers</h2>\n<p>"
     << "RMS reprojection error: " << fmt("%.6g", result.rms_px) << " px per point ("
-    << result.num_points << " inlier points in " << result.num_used_views << " views).<br>\n"
-    << "Outliers: " << result.num_outliers << " points rejected";
-  if (result.robust_sigma_px > 0) h << " (robust sigma " << fmt("%.3g", result.robust_sigma_px) << " px)";
-  h << ".<br>\nSolver: " << result.iterations << " iterations, "
+    << html_escape(point_counts_text(result)) << ").<br>\n"
+    << "RMS over all points, outliers included: " << fmt("%.6g", result.rms_all_px) << " px.<br>\n"
+    << "Noise: " << html_escape(noise_text(result)) << ".<br>\n"
+    << "Solver: " << result.iterations << " iterations, "
     << (result.converged ? "converged" : "not converged") << ", initial RMS "
     << fmt("%.6g", result.initial_rms_px) << " px.</p>\n";
 
   const std::vector<int> flagged = flagged_views(result);
   const int worst = worst_view(result);
-  h << "<h2>Views</h2>\n<table>\n<tr><th>#</th><th class=\"l\">name</th><th>points</th>"
-       "<th>outliers</th><th>RMS (px)</th><th class=\"l\"></th></tr>\n";
+  h << "<h2 id=\"views\">Views</h2>\n<table>\n<tr><th>#</th><th class=\"l\">name</th><th>points</th>"
+       "<th>inliers</th><th>outliers</th><th>RMS (px)</th><th>all RMS (px)</th><th class=\"l\"></th></tr>\n";
   for (std::size_t i = 0; i < result.views.size(); ++i) {
     const ViewResult& v = result.views[i];
     const bool bad = std::find(flagged.begin(), flagged.end(), int(i)) != flagged.end();
     h << "<tr" << (bad ? " class=\"bad\"" : "") << "><td>" << i + 1 << "</td><td class=\"l\">"
-      << html_escape(v.name) << "</td><td>" << v.num_points << "</td><td>" << v.num_outliers
-      << "</td><td>" << (v.used ? fmt("%.4f", v.rms_px) : std::string("-")) << "</td><td class=\"l\">";
+      << html_escape(v.name) << "</td><td>" << v.num_points << "</td><td>"
+      << v.num_points - v.num_outliers << "</td><td>" << v.num_outliers << "</td><td>"
+      << (v.used ? fmt("%.4f", v.rms_px) : std::string("-")) << "</td><td>"
+      << (v.used ? fmt("%.4f", v.rms_all_px) : std::string("-")) << "</td><td class=\"l\">";
     if (!v.used) h << "skipped: " << html_escape(v.problem);
     if (int(i) == worst) h << "worst ";
     if (bad) h << "! above twice the median";
@@ -665,21 +981,24 @@ std::string report_html(const std::vector<View>& views, const CalibrationResult&
 
   static const std::pair<const char*, const char*> kCaptions[] = {
       {"residuals.png", "Every residual (observed minus projected pixel) as a point, coloured by "
-                        "view; outliers as crosses, or arrows when beyond the axes. The circle is "
-                        "one standard deviation of the per-axis noise."},
+                        "view (with more than nine views, the eight of largest RMS; the others "
+                        "grey); outliers as crosses, or arrows when beyond the axes. The circle is "
+                        "sigma, the per-axis noise of the inliers."},
       {"view_rms.png", "RMS per view; red bars are views above twice the median RMS, the number "
                        "in brackets counts the outliers of the view."},
       {"coverage.png", "Every detected corner over the image frame. Shaded cells were reached "
                        "by no corner: the distortion there is extrapolated, so add views with "
                        "the board near those parts of the image."},
-      {"distortion.png", "How far the model moves each pixel (colour, with contours in pixels)."},
+      {"distortion.png", "How far the model moves each pixel (colour, with contours in pixels); "
+                         "pale beyond the convex hull of the corners, where it is extrapolated; "
+                         "grey where the model is not valid."},
       {"poses.png", "The boards in the camera frame seen from above, numbered as in the table."},
-      {"worst_view.png", "The view with the largest RMS: detected and reprojected corners, "
-                         "residuals magnified ten times, outliers ringed."},
+      {"worst_view.png", "The view with the largest RMS, its board's region enlarged: detected "
+                         "and reprojected corners, residuals magnified ten times, outliers ringed."},
   };
-  h << "<h2>Pictures</h2>\n";
+  h << "<h2 id=\"pictures\">Pictures</h2>\n";
   for (const std::string& picture : pictures) {
-    h << "<figure><img src=\"" << html_escape(picture) << "\" alt=\"" << html_escape(picture)
+    h << "<figure id=\"" << html_escape(picture_id(picture)) << "\"><img src=\"" << html_escape(picture) << "\" alt=\"" << html_escape(picture)
       << "\"><figcaption>";
     for (const auto& [name, caption] : kCaptions) {
       if (picture == name) h << caption;
@@ -743,7 +1062,7 @@ IoStatus write_report(const std::string& dir, const std::vector<View>& views,
         {"residuals.png", draw_residuals(result)},
         {"view_rms.png", draw_view_rms(result)},
         {"coverage.png", draw_coverage(views, result, size, options.coverage_cols, options.coverage_rows)},
-        {"distortion.png", draw_distortion(result.camera, size)},
+        {"distortion.png", draw_distortion(result.camera, size, views)},
         {"poses.png", draw_board_poses(views, result)},
     };
     const int worst = worst_view(result);

@@ -241,18 +241,16 @@ std::string json_text(const CalibrationResult& result, const ResultFileOptions& 
   }
   j["estimated"] = estimated;
   j["std_dev"] = std_dev;
-  // "points" counts every point of the used views, as each view's "points" does, and
-  // "outliers" those of them the core rejected; rms_px is over the rest.
-  int points = 0, outliers = 0;
-  for (const ViewResult& view : result.views) {
-    if (!view.used) continue;
-    points += view.num_points;
-    outliers += view.num_outliers;
-  }
+  // The three counts of calibrate.h, named as the summary and the report name them:
+  // "points" every point of the used views, "inliers" those in the final fit, "outliers"
+  // those rejected (points = inliers + outliers); rms_px is over the inliers.
   j["rms_px"] = json_number_or_null(result.rms_px);
   j["rms_all_px"] = json_number_or_null(result.rms_all_px);
-  j["points"] = points;
-  j["outliers"] = outliers;
+  j["points"] = result.num_points_all;
+  j["inliers"] = result.num_points;
+  j["outliers"] = result.num_outliers;
+  j["sigma_px"] = json_number_or_null(result.sigma_px);
+  j["robust_sigma_px"] = json_number_or_null(result.robust_sigma_px);
   j["board"] = board_json(options.board);
   j["options"] = options_json(result, options);
   OrderedJson views = OrderedJson::array();
@@ -260,6 +258,7 @@ std::string json_text(const CalibrationResult& result, const ResultFileOptions& 
     OrderedJson v;
     v["name"] = view.name;
     v["points"] = view.num_points;
+    v["inliers"] = view.num_points - view.num_outliers;
     v["outliers"] = view.num_outliers;
     if (view.used) {
       v["rms_px"] = json_number_or_null(view.rms_px);

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <limits>
 
-#include "camcalib/distortion_init.h"
-#include "camcalib/extrinsics.h"
-#include "camcalib/homography.h"
+#include "distortion_init.h"
+#include "extrinsics.h"
+#include "homography.h"
 #include "camcalib/models/models.h"
-#include "camcalib/zhang.h"
+#include "zhang.h"
 
 namespace camcalib::detail {
 

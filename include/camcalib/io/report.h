@@ -46,21 +46,46 @@ const std::vector<std::string>& report_picture_names();
 /// smallest frame holding every corner and centred on the principal point.
 cv::Size report_image_size(const std::vector<View>& views, const CalibrationResult& result);
 
-/// Per-axis noise of the inlier residuals, sqrt(SSR / (2 N - p)) (the sigma of the
-/// covariance, calibrate.h); the radius of the 1-sigma circle of the residual picture.
-double residual_sigma_px(const CalibrationResult& result);
+/// A piece of text drawn on a picture and its bounding box in the picture's pixels.
+struct ReportLabel {
+  std::string text;
+  cv::Rect box;
+};
+
+/// What a picture says in text: every label it drew (titles, ticks, legends, arrow
+/// labels, board numbers, contour and colour-bar labels), none overlapping another, and
+/// its legend's lines. Labels that found no free place are left out, and the picture
+/// says how many.
+struct PictureText {
+  std::vector<ReportLabel> labels;
+  std::vector<std::string> legend;
+};
+
+/// Indices of the views the pictures tell apart by colour: every view when there are at
+/// most 9, else the 8 used views of largest RMS (in view order); the others are drawn
+/// grey, and the legends say how many they are.
+std::vector<int> highlighted_views(const CalibrationResult& result);
 
 /// Indices of the views whose RMS is above twice the median of the used views (those the
 /// summary marks with '!'); none with fewer than 3 used views.
 std::vector<int> flagged_views(const CalibrationResult& result);
 
+/// "702 points in 13 views: 690 inliers, 12 outliers rejected": the counts of
+/// calibrate.h in the words the summary, the report and its pictures all use.
+std::string point_counts_text(const CalibrationResult& result);
+
+/// "sigma 0.131 px per axis (inliers); robust sigma 0.123 px (outlier threshold unit)":
+/// CalibrationResult::sigma_px and robust_sigma_px, as the summary and the report say them.
+std::string noise_text(const CalibrationResult& result);
+
 /// Every residual vector as a point coloured by view (outliers as crosses, those beyond
-/// the axes as arrows at the border), with the 1-sigma circle.
-cv::Mat draw_residuals(const CalibrationResult& result);
+/// the axes as arrows at the border, labelled with their length where there is room),
+/// with the circle of sigma_px and the legend of highlighted_views().
+cv::Mat draw_residuals(const CalibrationResult& result, PictureText* text = nullptr);
 
 /// Per-view RMS as horizontal bars with the outliers counted per view; flagged views
 /// (flagged_views()) in red, skipped views grey, the median as a dashed line.
-cv::Mat draw_view_rms(const CalibrationResult& result);
+cv::Mat draw_view_rms(const CalibrationResult& result, PictureText* text = nullptr);
 
 /// Cells of a `cols` x `rows` grid over `image_size` that no corner of any view reached
 /// (outliers included: they were seen), row-major, true = not reached.
@@ -69,7 +94,8 @@ std::vector<bool> uncovered_cells(const std::vector<View>& views, cv::Size image
 
 /// Every detected corner over the image frame, the cells no corner reached shaded.
 cv::Mat draw_coverage(const std::vector<View>& views, const CalibrationResult& result,
-                      cv::Size image_size, int cols = 16, int rows = 12);
+                      cv::Size image_size, int cols = 16, int rows = 12,
+                      PictureText* text = nullptr);
 
 /// |undistort_pixel(p) - p| for each pixel p of the image, in pixels (how far from p a
 /// pinhole camera with the same K() sees the ray that this camera sees at p): CV_64FC1 of
@@ -79,16 +105,24 @@ cv::Mat distortion_displacement(const Camera& camera, cv::Size image_size);
 
 /// The displacement as a colour map with contour lines at 0.5, 1, 2, 5, 10, 20, 50, ... px
 /// and a colour bar.
-cv::Mat draw_distortion(const Camera& camera, cv::Size image_size);
+/// With `views`, the pixels beyond the convex hull of their corners (where the model is
+/// extrapolated) are pale, the hull is dashed, and the title says the largest
+/// displacement inside the hull apart from the one beyond it.
+cv::Mat draw_distortion(const Camera& camera, cv::Size image_size,
+                        const std::vector<View>& views = {}, PictureText* text = nullptr);
 
 /// The boards in the camera frame seen from above: X to the right, Z (depth) up, in board
-/// units, with the camera's field of view.
-cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult& result);
+/// units, with the camera's field of view; each board numbered on a free spot near its
+/// centre (those that find none are counted in the picture).
+cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult& result,
+                         PictureText* text = nullptr);
 
-/// `image` (any 8-bit, 1 to 4 channels) with the view's detected corners (green circles),
-/// reprojected corners (red crosses), residuals magnified, outliers ringed in magenta.
+/// The region of `image` (any 8-bit, 1 to 4 channels) that holds the view's corners,
+/// enlarged up to 4 times to about 900 x 700 px, with the detected corners (green
+/// circles), reprojected corners (red crosses), residuals magnified, outliers ringed in
+/// magenta.
 cv::Mat draw_view_corners(const cv::Mat& image, const View& view, const ViewResult& view_result,
-                          const Camera& camera);
+                          const Camera& camera, PictureText* text = nullptr);
 
 /// The index.html text for the pictures `pictures` (file names relative to it).
 std::string report_html(const std::vector<View>& views, const CalibrationResult& result,

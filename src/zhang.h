@@ -1,4 +1,5 @@
 // Step 2 of Zhang's method: the intrinsics in closed form from the homographies
+// Internal to camcalib (src/, not installed); users call calibrate() (camcalib/calibrate.h).
 // (Zhang 2000, section 3.1 and Appendix B; docs/method.md for the corrected B = A^-T A^-1).
 #pragma once
 

@@ -1,4 +1,5 @@
 // Step 3 of Zhang's method: the pose of the board in each view from its homography.
+// Internal to camcalib (src/, not installed); users call calibrate() (camcalib/calibrate.h).
 #pragma once
 
 #include <vector>

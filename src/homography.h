@@ -1,4 +1,5 @@
 // Step 1 of Zhang's method: the homography of each view, s [u v 1]^T = H [X Y 1]^T.
+// Internal to camcalib (src/, not installed); users call calibrate() (camcalib/calibrate.h).
 #pragma once
 
 #include <string>

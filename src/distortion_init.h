@@ -1,4 +1,5 @@
 // Step 4 of Zhang's method: the distortion by linear least squares, K and poses fixed.
+// Internal to camcalib (src/, not installed); users call calibrate() (camcalib/calibrate.h).
 #pragma once
 
 #include <array>
