@@ -144,7 +144,8 @@ struct AppOptions {
 // The flags of "calib_app undistort".
 struct UndistortAppOptions {
   std::string calibration;
-  std::string images_dir;
+  // --images: one directory, image files, or a glob pattern, as calibrate's --images.
+  std::vector<std::string> images;
   std::string out_dir;
   double alpha = kKeepValidPixels;
   double fov_deg = 0.0;  // 0: by alpha.
@@ -448,8 +449,10 @@ CLI::App* add_undistort_command(CLI::App* app, UndistortAppOptions* options) {
                   "Required: the camera, a camcalib JSON, OpenCV YAML/XML or ROS camera_info "
                   "YAML file")
       ->type_name("FILE");
-  cmd->add_option("--images", options->images_dir, "Required: the directory of images to undistort")
-      ->type_name("DIR");
+  cmd->add_option("--images", options->images,
+                  "Required: the images to undistort, as calibrate takes them: a directory, "
+                  "image files, or a quoted glob pattern ('photos/left*.jpg')")
+      ->type_name("DIR|FILE|GLOB");
   cmd->add_option("--out", options->out_dir,
                   "Required: the directory for the copies (created, not the input directory), "
                   "same names and formats")
@@ -649,8 +652,9 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                            "give only its flags (calib_app undistort --help)");
       }
     }
+    const std::string images = undistort_options->images.empty() ? "" : "given";
     for (const auto& [flag, value] : {std::pair<const char*, const std::string*>{"--calibration FILE", &undistort_options->calibration},
-                                      {"--images DIR", &undistort_options->images_dir},
+                                      {"--images DIR", &images},
                                       {"--out DIR", &undistort_options->out_dir}}) {
       if (value->empty()) {
         return usage_error("calib_app undistort needs --calibration FILE, --images DIR and --out "
@@ -1164,14 +1168,22 @@ int run_undistort(const UndistortAppOptions& options) {
   dir_options.progress = [&](const DetectProgress& p) {
     progress.update(p, p.found ? "written" : "skipped");
   };
-  const UndistortDirResult done =
-      undistort_images_in_dir(file.camera, options.images_dir, options.out_dir, dir_options);
+  const ImageFiles files = resolve_images(options.images);
+  if (files.error) {
+    print_error(files.error->to_string());
+    return kExitInput;
+  }
+  const std::string source = options.images.size() == 1
+                                 ? options.images[0]
+                                 : "the " + std::to_string(options.images.size()) + " files of --images";
+  UndistortDirResult done =
+      files.directory
+          ? undistort_images_in_dir(file.camera, options.images[0], options.out_dir, dir_options)
+          : undistort_image_files(file.camera, files.paths, source, options.out_dir, dir_options);
   progress.finish();
+  done.notes.insert(done.notes.begin(), files.notes.begin(), files.notes.end());
   if (!options.quiet) {
-    for (const std::string& note : done.notes) {
-      std::cerr << kProgram << ": note: "
-                << (std::filesystem::path(options.images_dir) / note).string() << "\n";
-    }
+    for (const std::string& note : done.notes) std::cerr << kProgram << ": note: " << note << "\n";
     for (const IoError& w : done.warnings) std::cerr << kProgram << ": warning: " << w.to_string() << "\n";
   }
   if (!done.ok()) {

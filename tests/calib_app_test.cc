@@ -1302,6 +1302,64 @@ TEST(CalibAppUndistort, CopiesFromJsonAndYamlEqualTheLibrarys) {
   }
 }
 
+// --images takes image files or a glob pattern as calibrate's --images does: the copies
+// are those of the directory.
+TEST(CalibAppUndistort, ImageFilesAndAGlobGiveTheCopiesOfTheDirectory) {
+  TempDir tmp;
+  const std::string images = png_image_dir(tmp);
+  write_text(images + "/notes.txt", "not an image");
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", tmp.file("c.json")}, kDataArgs))
+                .exit_code,
+            0);
+  const auto undistort = [&](std::vector<std::string> images_args, const std::string& out) {
+    std::vector<std::string> args = {"undistort", "--calibration", tmp.file("c.json"), "--images"};
+    args.insert(args.end(), images_args.begin(), images_args.end());
+    args.insert(args.end(), {"--out", out});
+    return run_app(tmp, args);
+  };
+  const RunResult from_dir = undistort({images}, tmp.file("from_dir"));
+  ASSERT_EQ(from_dir.exit_code, 0) << from_dir.err;
+  const RunResult from_glob = undistort({images + "/*"}, tmp.file("from_glob"));
+  ASSERT_EQ(from_glob.exit_code, 0) << from_glob.err;
+  EXPECT_THAT(from_glob.out, HasSubstr("undistorted 2 of 2 images"));
+  EXPECT_THAT(from_glob.err, HasSubstr("note: " + images + "/notes.txt: not an image file"));
+  const RunResult from_files = undistort({images + "/left12.png"}, tmp.file("from_files"));
+  ASSERT_EQ(from_files.exit_code, 0) << from_files.err;
+  EXPECT_THAT(from_files.out, HasSubstr("undistorted 1 of 1 images"));
+  for (const char* name : {"left01.png", "left12.png", "undistorted_camera.json"}) {
+    const std::string expected = read_text(tmp.file("from_dir") + "/" + name);
+    ASSERT_FALSE(expected.empty()) << name;
+    EXPECT_EQ(read_text(tmp.file("from_glob") + "/" + name), expected) << name;
+  }
+  EXPECT_EQ(read_text(tmp.file("from_files") + "/left12.png"),
+            read_text(tmp.file("from_dir") + "/left12.png"));
+  EXPECT_FALSE(fs::exists(tmp.file("from_files") + "/left01.png"));
+
+  // A pattern that matches nothing, a missing file, and two images of one name (their
+  // copies would overwrite each other) exit 3 and write nothing.
+  const std::string other = tmp.subdir("other");
+  fs::copy_file(images + "/left01.png", other + "/left01.png");
+  struct Case {
+    std::vector<std::string> images;
+    std::string message;
+  };
+  const Case cases[] = {
+      {{images + "/*.bmp"}, images + "/*.bmp: no file matches the pattern"},
+      {{images + "/left01.png", images + "/missing.png"}, images + "/missing.png: cannot read: "},
+      {{images + "/left01.png", other}, other + ": is a directory"},
+      {{images + "/left01.png", other + "/left01.png"}, "has the file name of " + images + "/left01.png"},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    const std::string out = tmp.file("refused" + std::to_string(k++));
+    const RunResult run = undistort(c.images, out);
+    EXPECT_EQ(run.exit_code, 3) << c.message << "\n" << run.err;
+    EXPECT_THAT(run.err, HasSubstr(c.message));
+    EXPECT_THAT(run.err, Not(HasSubstr(":0:")));
+    EXPECT_FALSE(fs::exists(out)) << c.message;
+  }
+}
+
 TEST(CalibAppUndistort, InputErrorsExitThree) {
   TempDir tmp;
   const std::string images = png_image_dir(tmp);

@@ -151,34 +151,75 @@ UndistortDirResult undistort_images_in_dir(const Camera& camera, const std::stri
                                            const std::string& out_dir,
                                            const UndistortDirOptions& options) {
   const auto start = std::chrono::steady_clock::now();
+  std::vector<std::string> names, ignored;
+  IoError error;
+  UndistortDirResult result;
+  if (!list_image_files(in_dir, &names, &ignored, &error)) {
+    result.errors.push_back(error);
+  } else if (names.empty()) {
+    result.errors.push_back({in_dir, 0,
+                             "no image files (.jpg, .png, .bmp, .tif, .pgm, ...)" +
+                                 detail::subdirectories_hint(in_dir, detail::is_image_file_name)});
+  }
+  if (!result.errors.empty()) {
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+  }
+  std::vector<std::string> paths;
+  for (const std::string& name : names) paths.push_back((fs::path(in_dir) / name).string());
+  result = undistort_image_files(camera, paths, in_dir, out_dir, options);
+  for (const std::string& name : ignored) {
+    result.notes.push_back((fs::path(in_dir) / name).string() + ": not an image file by its extension; not read");
+  }
+  return result;
+}
+
+UndistortDirResult undistort_image_files(const Camera& camera, const std::vector<std::string>& in_paths,
+                                         const std::string& source, const std::string& out_dir,
+                                         const UndistortDirOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
   UndistortDirResult result;
   const auto finish = [&]() -> UndistortDirResult {
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return std::move(result);
   };
-
-  std::vector<std::string> names, ignored;
-  IoError error;
-  if (!list_image_files(in_dir, &names, &ignored, &error)) {
-    result.errors.push_back(error);
+  const std::string& in_dir = source;  // What the messages about all the images name.
+  if (in_paths.empty()) {
+    result.errors.push_back({source, 0, "no image files to undistort"});
     return finish();
   }
-  for (const std::string& name : ignored) {
-    result.notes.push_back(name + ": not an image file by its extension; not read");
+  // Files the caller named: one that is not there, or is a directory, is an error (the
+  // copies would silently be fewer than asked for, as detect_corners_in_files() says); an
+  // unreadable one is skipped, as in a directory.
+  for (const std::string& path : in_paths) {
+    std::error_code status_ec;
+    const fs::file_status status = fs::status(path, status_ec);
+    if (status_ec || !fs::exists(status)) {
+      result.errors.push_back({path, 0, "cannot read: " + (status_ec ? status_ec.message() : std::string("no such file"))});
+    } else if (fs::is_directory(status)) {
+      result.errors.push_back({path, 0, "is a directory: give one directory alone, or image files"});
+    } else if (!fs::is_regular_file(status)) {
+      result.errors.push_back({path, 0, "not a regular file"});
+    }
   }
-  if (names.empty()) {
-    result.errors.push_back({in_dir, 0,
-                             "no image files (.jpg, .png, .bmp, .tif, .pgm, ...)" +
-                                 detail::subdirectories_hint(in_dir, detail::is_image_file_name)});
-    return finish();
-  }
-  result.num_images = static_cast<int>(names.size());
-
-  std::vector<std::string> in_paths, out_paths;
-  for (const std::string& name : names) {
-    in_paths.push_back((fs::path(in_dir) / name).string());
+  if (!result.errors.empty()) return finish();
+  // Each copy takes its image's file name: two images of one name would overwrite each
+  // other's copy.
+  std::vector<std::string> names, out_paths;
+  for (const std::string& path : in_paths) {
+    const std::string name = fs::path(path).filename().string();
+    const auto same = std::find(names.begin(), names.end(), name);
+    if (same != names.end()) {
+      result.errors.push_back({path, 0, "has the file name of " + in_paths[same - names.begin()] +
+                                            ": their undistorted copies in " + out_dir +
+                                            " would have one name; undistort them into two --out "
+                                            "directories"});
+      return finish();
+    }
+    names.push_back(name);
     out_paths.push_back((fs::path(out_dir) / name).string());
   }
+  result.num_images = static_cast<int>(names.size());
 
   // The size the maps are for: the calibration's, or the first readable image's (which
   // is then not read twice).
@@ -211,10 +252,13 @@ UndistortDirResult undistort_images_in_dir(const Camera& camera, const std::stri
                                              (ec ? ": " + ec.message() : std::string())});
     return finish();
   }
-  if (fs::equivalent(in_dir, out_dir, ec)) {
-    result.errors.push_back({out_dir, 0, "is the input directory: the undistorted copies would "
-                                         "replace the images; give another --out"});
-    return finish();
+  for (const std::string& path : in_paths) {
+    const fs::path parent = fs::path(path).parent_path();
+    if (fs::equivalent(parent.empty() ? fs::path(".") : parent, out_dir, ec)) {
+      result.errors.push_back({out_dir, 0, "is the input directory: the undistorted copies would "
+                                           "replace the images; give another --out"});
+      return finish();
+    }
   }
   result.intrinsics = maps.intrinsics;
   result.valid_roi = maps.valid_roi;

@@ -58,7 +58,8 @@ struct UndistortDirResult {
   std::vector<IoError> errors;
   /// Images skipped: unreadable, of another size, or their output could not be written.
   std::vector<IoError> warnings;
-  std::vector<std::string> notes;  ///< Files that are not images by their extension.
+  /// Files that are not images by their extension: "PATH: not an image file ...".
+  std::vector<std::string> notes;
   Intrinsics intrinsics;           ///< Of the undistorted images (no distortion, no skew).
   cv::Rect valid_roi;              ///< Their region of valid pixels.
   double fov_deg = 0.0;            ///< Their horizontal field of view, 2 atan(width / (2 fx)).
@@ -75,5 +76,13 @@ struct UndistortDirResult {
 UndistortDirResult undistort_images_in_dir(const Camera& camera, const std::string& in_dir,
                                            const std::string& out_dir,
                                            const UndistortDirOptions& options = {});
+
+/// The same for the image files `in_paths` (from a list or a glob pattern), in their
+/// order; `source` names them in the messages about all of them (e.g. the pattern). Each
+/// copy takes its image's file name: two images of one name are an error, as is an image
+/// in `out_dir`.
+UndistortDirResult undistort_image_files(const Camera& camera, const std::vector<std::string>& in_paths,
+                                         const std::string& source, const std::string& out_dir,
+                                         const UndistortDirOptions& options = {});
 
 }  // namespace camcalib
