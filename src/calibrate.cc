@@ -427,8 +427,10 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   }
 
   result.status = Status::kSuccess;
-  result.message = "calibrated from " + std::to_string(result.num_used_views) + " views and " +
-                   std::to_string(result.num_points) + " points, RMS " +
+  // The counts in the words of the summary, the JSON file and the report (calibrate.h).
+  result.message = "calibrated from " + std::to_string(result.num_used_views) + " views: " +
+                   std::to_string(result.num_points) + " inliers of " +
+                   std::to_string(result.num_points_all) + " points, RMS " +
                    format_px(result.rms_px) + " px per point";
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;

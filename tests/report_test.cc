@@ -193,7 +193,8 @@ TEST(Report, EveryPictureIsReadableAtAHundredViews) {
   const char* names[] = {"residuals", "view_rms", "coverage", "distortion", "poses"};
   for (int p = 0; p < 5; ++p) expect_readable(pictures[p], *texts[p], names[p]);
 
-  // The legends: the eight views of largest RMS by name, the other 92 counted.
+  // The legends: the eight views of largest RMS (over all their points) by name, the
+  // other 92 counted.
   const std::vector<int> shown = highlighted_views(r);
   ASSERT_EQ(shown.size(), 8u);
   for (const PictureText* legend : {&residuals, &coverage}) {
@@ -204,10 +205,10 @@ TEST(Report, EveryPictureIsReadableAtAHundredViews) {
     EXPECT_EQ(legend->legend.back(), "92 other views (grey)");
   }
   double eighth = 1e9;
-  for (const int i : shown) eighth = std::min(eighth, r.views[i].rms_px);
+  for (const int i : shown) eighth = std::min(eighth, r.views[i].rms_all_px);
   for (std::size_t i = 0; i < r.views.size(); ++i) {
     if (std::find(shown.begin(), shown.end(), int(i)) == shown.end()) {
-      EXPECT_LE(r.views[i].rms_px, eighth) << i;  // None of the others is worse.
+      EXPECT_LE(r.views[i].rms_all_px, eighth) << i;  // None of the others is worse.
     }
   }
   // The bars name every view.

@@ -311,13 +311,14 @@ std::vector<int> highlighted_views(const CalibrationResult& result) {
     for (int i = 0; i < n; ++i) shown.push_back(i);
     return shown;
   }
-  // The used views with the largest RMS (the ones worth telling apart), in view order.
+  // The used views with the largest RMS over all their points, outliers included (the
+  // ones worth telling apart: a view with a bad corner too), in view order.
   std::vector<int> used;
   for (int i = 0; i < n; ++i) {
     if (result.views[i].used) used.push_back(i);
   }
   std::stable_sort(used.begin(), used.end(), [&](int x, int y) {
-    return result.views[x].rms_px > result.views[y].rms_px;
+    return result.views[x].rms_all_px > result.views[y].rms_all_px;
   });
   used.resize(std::min<std::size_t>(used.size(), kPaletteSize - 1));
   std::sort(used.begin(), used.end());

@@ -62,7 +62,8 @@ struct PictureText {
 };
 
 /// Indices of the views the pictures tell apart by colour: every view when there are at
-/// most 9, else the 8 used views of largest RMS (in view order); the others are drawn
+/// most 9, else the 8 used views of largest RMS over all their points (rms_all_px: a view
+/// with outliers counts them), in view order; the others are drawn
 /// grey, and the legends say how many they are.
 std::vector<int> highlighted_views(const CalibrationResult& result);
 
