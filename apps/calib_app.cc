@@ -42,7 +42,9 @@
 #include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
 #include "camcalib/io/undistort_dir.h"
+#include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
+#include "rig_command.h"
 
 namespace {
 
@@ -117,6 +119,7 @@ struct AppOptions {
   bool from_images() const { return !images.empty(); }
   cv::Size pattern;  // (cols, rows) inner corners, with --images.
   ChessboardDetector detector = ChessboardDetector::kAuto;
+  std::uint64_t max_pixels = 100'000'000;  // --max-pixels.
   std::string save_corners_dir;
   std::string report_dir;
   double square = 1.0;
@@ -320,6 +323,13 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
                    ? std::string()
                    : "'" + text + "' is not auto, sb or classic";
       });
+  app->add_option("--max-pixels", options->max_pixels,
+                  "With --images: skip (with a warning) images of more pixels than this "
+                  "(width x height), refused from the file's header before they are decoded")
+      ->type_name("PIXELS")
+      ->capture_default_str()
+      ->group(input)
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1'000'000'000'000}));
   app->add_option("--save-corners", options->save_corners_dir,
                   "With --images: write one grid corner file per image with a board into DIR "
                   "(created), for --corners")
@@ -603,7 +613,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   app.set_version_flag("--version", std::string(kProgram) + " " + kVersion);
   app.footer(calibrate_footer() +
              "Each sub-command has its own --help: calib_app calibrate --help,\n"
-             "calib_app undistort --help.\n");
+             "calib_app undistort --help, calib_app rig --help (a rig of cameras).\n");
   CalibrateFlags flags;
   add_calibrate_options(&app, options, &flags);
   CLI::App* calibrate_cmd = app.add_subcommand(
@@ -674,7 +684,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
     return usage_error("--corners and --images are two sources of the views: give one");
   }
   if (!options->from_images()) {
-    for (const char* flag : {"--pattern", "--detector", "--save-corners"}) {
+    for (const char* flag : {"--pattern", "--detector", "--save-corners", "--max-pixels"}) {
       if (given(flag)) return usage_error(std::string(flag) + " goes with --images DIR");
     }
   } else if (flags.pattern.empty()) {
@@ -916,6 +926,7 @@ InputViews load_image_views(const AppOptions& options) {
   DetectOptions detect_options;
   detect_options.detector = options.detector;
   detect_options.num_threads = options.threads;
+  detect_options.max_pixels = options.max_pixels;
   ProgressDisplay progress("detect", !options.quiet);
   detect_options.progress = [&](const DetectProgress& p) {
     progress.update(p, p.found ? "board found" : "no board");
@@ -983,6 +994,9 @@ const char* hint_for(Status status) {
     case Status::kNoConvergence:
       return "check the corner files for mismatched points, or estimate less "
              "(--distortion k1,k2)";
+    case Status::kDisconnectedCameras:
+      return "take frames in which the cut-off cameras and a connected one see the board at "
+             "once";
     case Status::kInvalidInput:
       return "check the corner files and the options";
     case Status::kSuccess:
@@ -1060,7 +1074,15 @@ void print_summary(const AppOptions& options, const InputViews& input,
     out << "RMS over all points, outliers included: " << format("%.6g", result.rms_all_px)
         << " px per point\n";
   }
-  out << "Noise: " << noise_text(result) << "\n";
+  out << noise_text(result) << "\n";
+  // How far off a projected pixel may be (docs/method.md, "Projection uncertainty").
+  const UncertaintyGrid uncertainty = projection_uncertainty_grid(result);
+  if (uncertainty.centre_px >= 0.0) {
+    out << "Projection uncertainty at infinity (worst-direction 1-sigma, pixel noise "
+        << format("%.3g", result.pixel_noise_px) << " px): " << format("%.3g", uncertainty.centre_px)
+        << " px at the image centre, median " << format("%.3g", uncertainty.median_px)
+        << " px, max " << format("%.3g", uncertainty.max_px) << " px over the image\n";
+  }
 
   // Views whose RMS stands out from the median are worth a look (a bad detection, a
   // blurred image).
@@ -1218,6 +1240,8 @@ int run_undistort(const UndistortAppOptions& options) {
 }
 
 int run(int argc, char** argv) {
+  // calib_app rig has its own flags and file (rig_command.cc).
+  if (argc > 1 && std::string(argv[1]) == "rig") return camcalib::app::run_rig(argc - 1, argv + 1);
   AppOptions options;
   UndistortAppOptions undistort_options;
   bool undistort = false;

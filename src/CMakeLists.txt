@@ -11,6 +11,8 @@ add_library(camcalib
   extrinsics.cc
   distortion_init.cc
   calibrate.cc
+  uncertainty.cc
+  rig.cc
   models/double_sphere.cc
   models/eucm.cc
   models/kb4.cc
@@ -19,9 +21,11 @@ add_library(camcalib
   models/pinhole_radtan.cc
   pipeline/cost.cc
   pipeline/covariance.cc
+  pipeline/diagnostics.cc
   pipeline/initialise.cc
   pipeline/outliers.cc
   pipeline/problem.cc
+  pipeline/rig_cost.cc
   pipeline/views.cc
 )
 add_library(camcalib::camcalib ALIAS camcalib)

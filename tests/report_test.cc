@@ -237,9 +237,9 @@ TEST(Report, EveryPictureIsReadableAtAHundredViews) {
   EXPECT_TRUE(has_label(distortion, "px where corners were"));
   EXPECT_TRUE(has_label(distortion, "px extrapolated"));
   char sigma[32];
-  std::snprintf(sigma, sizeof sigma, "%.3g px", r.sigma_px);
-  EXPECT_TRUE(has_label(residuals, std::string("sigma = ") + sigma));
-  EXPECT_THAT(noise_text(r), HasSubstr(std::string("sigma ") + sigma));
+  std::snprintf(sigma, sizeof sigma, "%.3g px", r.pixel_noise_px);
+  EXPECT_TRUE(has_label(residuals, std::string("pixel noise ") + sigma));
+  EXPECT_THAT(noise_text(r), HasSubstr(std::string("Pixel noise ") + sigma));
   const std::string html = report_html(d.scene.views, r, ReportOptions{}, report_picture_names());
   EXPECT_THAT(html, HasSubstr(counts));
   EXPECT_THAT(html, HasSubstr(noise_text(r)));
@@ -250,7 +250,7 @@ TEST(Report, EveryPictureIsReadableAtAHundredViews) {
   EXPECT_EQ(j["points"], r.num_points_all);
   EXPECT_EQ(j["inliers"], r.num_points);
   EXPECT_EQ(j["outliers"], r.num_outliers);
-  EXPECT_EQ(j["sigma_px"].get<double>(), r.sigma_px);
+  EXPECT_EQ(j["pixel_noise_px"].get<double>(), r.pixel_noise_px);
   EXPECT_EQ(j["robust_sigma_px"].get<double>(), r.robust_sigma_px);
   int points = 0, inliers = 0, outliers = 0;
   for (const nlohmann::json& v : j["views"]) {
@@ -264,7 +264,7 @@ TEST(Report, EveryPictureIsReadableAtAHundredViews) {
   // The sigma of the picture's circle is the covariance's: sqrt(SSR / (2 N - p)).
   double ssr = 0.0;
   for (const ViewResult& v : r.views) ssr += v.rms_px * v.rms_px * (v.num_points - v.num_outliers);
-  EXPECT_NEAR(r.sigma_px, std::sqrt(ssr / (2 * r.num_points - r.num_free_parameters)), 1e-9);
+  EXPECT_NEAR(r.pixel_noise_px, std::sqrt(ssr / (2 * r.num_points - r.num_free_parameters)), 1e-9);
 
   // Set CAMCALIB_REPORT_KEEP=DIR to look at the pictures.
   if (const char* keep = std::getenv("CAMCALIB_REPORT_KEEP")) {

@@ -52,7 +52,7 @@ CalibrationResult sample_result(bool with_size = true) {
   r.num_points_all = 108;  // The used views' points.
   r.num_points = 106;      // Inliers of the used views.
   r.num_outliers = 2;
-  r.sigma_px = 0.41234567890123456;
+  r.pixel_noise_px = 0.41234567890123456;
   r.robust_sigma_px = 0.39876543210987654;
   r.num_used_views = 2;
   r.estimated.fill(false);
@@ -195,7 +195,7 @@ TEST(ResultIo, JsonHasTheFieldsOfTheFormatsDocument) {
   EXPECT_EQ(j["points"], 108);  // Of the used views, outliers included.
   EXPECT_EQ(j["inliers"], 106);
   EXPECT_EQ(j["outliers"], 2);
-  EXPECT_EQ(j["sigma_px"].get<double>(), r.sigma_px);
+  EXPECT_EQ(j["pixel_noise_px"].get<double>(), r.pixel_noise_px);
   EXPECT_EQ(j["robust_sigma_px"].get<double>(), r.robust_sigma_px);
   ASSERT_EQ(j["views"].size(), 3u);
   const nlohmann::json& v0 = j["views"][0];

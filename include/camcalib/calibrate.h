@@ -93,6 +93,8 @@ enum class Status {
   kCollinearPoints,    ///< Views whose points lie on a line (too few usable views remain).
   kDegenerateViews,    ///< Views all parallel, or intrinsics not determined by the data.
   kNoConvergence,      ///< The refinement did not converge.
+  /// Rig cameras not connected to the reference through shared frames (camcalib/rig.h).
+  kDisconnectedCameras,
 };
 
 /// "success", "invalid input", "too few views", ...
@@ -149,11 +151,8 @@ struct CalibrationResult {
   int num_points = 0;        ///< Inlier points of the used views (those in the final fit).
   int num_outliers = 0;      ///< Points of the used views rejected as outliers.
   int num_used_views = 0;
-  /// Per-axis noise of the inlier residuals, sqrt(SSR / (2 N - p)) with N = num_points and
-  /// p = num_free_parameters: the sigma that scales the covariance (0 without redundancy).
-  double sigma_px = 0.0;
   /// Robust per-axis noise estimate (px) from the robust solve, the unit of
-  /// outlier_threshold; 0 without rejection. Not sigma_px: it comes from the median
+  /// outlier_threshold; 0 without rejection. Not pixel_noise_px: it comes from the median
   /// residual of the robust fit, before the outliers were removed.
   double robust_sigma_px = 0.0;
 
@@ -168,6 +167,14 @@ struct CalibrationResult {
                 kMaxCameraParams>
       covariance;
   int num_free_parameters = 0;  ///< p: estimated camera parameters + 6 per used view.
+  /// The per-axis pixel noise sigma = sqrt(SSR / (2 N - p)) (px) that scales `covariance`
+  /// and projection_uncertainty() (camcalib/uncertainty.h); 0 without redundancy.
+  double pixel_noise_px = 0.0;
+  /// Covariance per unit pixel variance of the camera parameters (first num_params()
+  /// rows, zero for held ones) jointly with the mean twist [rho; phi] of the board poses
+  /// (left perturbation of T_cam_board, rho in board units): (n + 6) x (n + 6), the input
+  /// of projection_uncertainty() ("mean-pcam", docs/method.md). Empty on failure.
+  Eigen::MatrixXd camera_frame_covariance;
 
   std::vector<StageReport> stages;
   int iterations = 0;        ///< Of the final least-squares solve.

@@ -20,6 +20,7 @@
 
 #include "camcalib/version.h"
 #include "file_util.h"
+#include "report_uncertainty.h"
 
 namespace camcalib {
 namespace {
@@ -283,7 +284,8 @@ int draw_view_legend(Canvas& c, const CalibrationResult& result, int x, int top,
 
 const std::vector<std::string>& report_picture_names() {
   static const std::vector<std::string> names = {"residuals.png", "view_rms.png", "coverage.png",
-                                                 "distortion.png", "poses.png", "worst_view.png"};
+                                                 "distortion.png", "poses.png", "uncertainty.png",
+                                                 "uncertainty_distance.png", "worst_view.png"};
   return names;
 }
 
@@ -332,7 +334,7 @@ std::string point_counts_text(const CalibrationResult& result) {
 }
 
 std::string noise_text(const CalibrationResult& result) {
-  std::string s = "sigma " + fmt("%.3g", result.sigma_px) + " px per axis (inliers)";
+  std::string s = "Pixel noise " + fmt("%.3g", result.pixel_noise_px) + " px per axis (inliers)";
   if (result.robust_sigma_px > 0) {
     s += "; robust sigma " + fmt("%.3g", result.robust_sigma_px) + " px (outlier threshold unit)";
   }
@@ -356,7 +358,7 @@ std::vector<int> flagged_views(const CalibrationResult& result) {
 
 cv::Mat draw_residuals(const CalibrationResult& result, PictureText* text_out) {
   Canvas c(740, 960, text_out);
-  const double sigma = result.sigma_px;
+  const double sigma = result.pixel_noise_px;
   // The axes hold every inlier (and at least 4 sigma); outliers beyond them become arrows
   // at the border, so that one wild point does not squash the cloud to a dot.
   double range = std::max(4.0 * sigma, 0.05);
@@ -368,7 +370,7 @@ cv::Mat draw_residuals(const CalibrationResult& result, PictureText* text_out) {
   range = std::ceil(range * 1.1 / nice_step(range)) * nice_step(range);
   const Axes axes{cv::Rect(80, 70, 600, 600), -range, range, -range, range};
   c.text("Residuals: " + point_counts_text(result) + " (x)", cv::Point(20, 22), 0.5);
-  c.text("circle: sigma = " + fmt("%.3g px", sigma) + " per axis (inliers)", cv::Point(20, 42), 0.45);
+  c.text("circle: pixel noise " + fmt("%.3g px", sigma) + " per axis (inliers)", cv::Point(20, 42), 0.45);
   draw_axes(c, axes, "du (px)", "dv (px), observed - projected");
   // The legend first: the arrow labels go where they do not cover it.
   draw_view_legend(c, result, 710, 80, 240, "view (outliers)");
@@ -951,12 +953,12 @@ std::string report_html(const std::vector<View>& views, const CalibrationResult&
     << (result.camera.image_width() > 0 ? "" : " (not given: estimated from the corners)")
     << ".</p>\n";
   // The same numbers and words as the summary on stdout and the JSON file ("points",
-  // "inliers", "outliers", "sigma_px", "robust_sigma_px").
+  // "inliers", "outliers", "pixel_noise_px", "robust_sigma_px").
   h << "<h2 id=\"numbers\">Residuals and outliers</h2>\n<p>"
     << "RMS reprojection error: " << fmt("%.6g", result.rms_px) << " px per point ("
     << html_escape(point_counts_text(result)) << ").<br>\n"
     << "RMS over all points, outliers included: " << fmt("%.6g", result.rms_all_px) << " px.<br>\n"
-    << "Noise: " << html_escape(noise_text(result)) << ".<br>\n"
+    << html_escape(noise_text(result)) << ".<br>\n"
     << "Solver: " << result.iterations << " iterations, "
     << (result.converged ? "converged" : "not converged") << ", initial RMS "
     << fmt("%.6g", result.initial_rms_px) << " px.</p>\n";
@@ -984,7 +986,7 @@ std::string report_html(const std::vector<View>& views, const CalibrationResult&
       {"residuals.png", "Every residual (observed minus projected pixel) as a point, coloured by "
                         "view (with more than nine views, the eight of largest RMS; the others "
                         "grey); outliers as crosses, or arrows when beyond the axes. The circle is "
-                        "sigma, the per-axis noise of the inliers."},
+                        "the pixel noise, the per-axis sigma of the inliers."},
       {"view_rms.png", "RMS per view; red bars are views above twice the median RMS, the number "
                        "in brackets counts the outliers of the view."},
       {"coverage.png", "Every detected corner over the image frame. Shaded cells were reached "
@@ -994,8 +996,14 @@ std::string report_html(const std::vector<View>& views, const CalibrationResult&
                          "pale beyond the convex hull of the corners, where it is extrapolated; "
                          "grey where the model is not valid."},
       {"poses.png", "The boards in the camera frame seen from above, numbered as in the table."},
+      {"uncertainty.png", "How far off the projection of a point at infinity may be: the "
+                          "worst-direction standard deviation of where the ray seen at each pixel "
+                          "projects, propagated from the corner noise through the solution "
+                          "(mrcal's mean-pcam; docs/method.md). Grey: outside the valid region."},
+      {"uncertainty_distance.png", "The same at the image centre against the distance of the point."},
       {"worst_view.png", "The view with the largest RMS, its board's region enlarged: detected "
                          "and reprojected corners, residuals magnified ten times, outliers ringed."},
+
   };
   h << "<h2 id=\"pictures\">Pictures</h2>\n";
   for (const std::string& picture : pictures) {
@@ -1066,6 +1074,12 @@ IoStatus write_report(const std::string& dir, const std::vector<View>& views,
         {"distortion.png", draw_distortion(result.camera, size, views)},
         {"poses.png", draw_board_poses(views, result)},
     };
+    // The projection uncertainty, when the result has one (report_uncertainty.h).
+    if (cv::Mat map = detail::draw_uncertainty_map(result, size); !map.empty()) {
+      pictures.emplace_back("uncertainty.png", std::move(map));
+      cv::Mat curve = detail::draw_uncertainty_vs_distance(result, size);
+      if (!curve.empty()) pictures.emplace_back("uncertainty_distance.png", std::move(curve));
+    }
     const int worst = worst_view(result);
     if (worst >= 0 && std::size_t(worst) < options.image_files.size()) {
       const cv::Mat image = detail::imread(options.image_files[worst], cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);

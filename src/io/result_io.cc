@@ -19,6 +19,7 @@
 #include <opencv2/core.hpp>
 
 #include "camcalib/models/models.h"
+#include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
 #include "file_util.h"
 
@@ -246,11 +247,11 @@ std::string json_text(const CalibrationResult& result, const ResultFileOptions& 
   // those rejected (points = inliers + outliers); rms_px is over the inliers.
   j["rms_px"] = json_number_or_null(result.rms_px);
   j["rms_all_px"] = json_number_or_null(result.rms_all_px);
+  j["pixel_noise_px"] = json_number_or_null(result.pixel_noise_px);
+  j["robust_sigma_px"] = json_number_or_null(result.robust_sigma_px);
   j["points"] = result.num_points_all;
   j["inliers"] = result.num_points;
   j["outliers"] = result.num_outliers;
-  j["sigma_px"] = json_number_or_null(result.sigma_px);
-  j["robust_sigma_px"] = json_number_or_null(result.robust_sigma_px);
   j["board"] = board_json(options.board);
   j["options"] = options_json(result, options);
   OrderedJson views = OrderedJson::array();
@@ -281,6 +282,20 @@ std::string json_text(const CalibrationResult& result, const ResultFileOptions& 
                  {"converged", result.converged},
                  {"initial_rms_px", json_number_or_null(result.initial_rms_px)},
                  {"seconds", json_number_or_null(result.seconds)}};
+  // The worst-direction 1-sigma at infinity over the image (needs its size).
+  const UncertaintyGrid grid = projection_uncertainty_grid(result);
+  if (grid.values_px.empty()) {
+    j["projection_uncertainty"] = nullptr;
+  } else {
+    OrderedJson values = OrderedJson::array();
+    for (const double v : grid.values_px) values.push_back(v >= 0.0 ? json_number_or_null(v) : nullptr);
+    j["projection_uncertainty"] = {{"distance", nullptr},
+                                   {"step_px", grid.step_px},
+                                   {"columns", grid.columns},
+                                   {"rows", grid.rows},
+                                   {"values_px", std::move(values)}};
+  }
+  j["warnings"] = result.warnings;
   // nlohmann writes the shortest decimal that reads back to the same double.
   return j.dump(2) + "\n";
 }

@@ -38,8 +38,9 @@ struct ReportOptions {
   int coverage_rows = 12;
 };
 
-/// The picture files write_report() writes, in the order index.html shows them (the
-/// last, "worst_view.png", only with image files).
+/// The picture files write_report() writes, in the order index.html shows them
+/// ("uncertainty.png" and "uncertainty_distance.png" only when the result has a projection
+/// uncertainty; the last, "worst_view.png", only with image files).
 const std::vector<std::string>& report_picture_names();
 
 /// The frame the pictures are drawn in: the camera's image size, or where that is 0, the
@@ -75,13 +76,14 @@ std::vector<int> flagged_views(const CalibrationResult& result);
 /// calibrate.h in the words the summary, the report and its pictures all use.
 std::string point_counts_text(const CalibrationResult& result);
 
-/// "sigma 0.131 px per axis (inliers); robust sigma 0.123 px (outlier threshold unit)":
-/// CalibrationResult::sigma_px and robust_sigma_px, as the summary and the report say them.
+/// "Pixel noise 0.131 px per axis (inliers); robust sigma 0.123 px (outlier threshold
+/// unit)":
+/// CalibrationResult::pixel_noise_px and robust_sigma_px, as the summary and the report say them.
 std::string noise_text(const CalibrationResult& result);
 
 /// Every residual vector as a point coloured by view (outliers as crosses, those beyond
 /// the axes as arrows at the border, labelled with their length where there is room),
-/// with the circle of sigma_px and the legend of highlighted_views().
+/// with the circle of pixel_noise_px and the legend of highlighted_views().
 cv::Mat draw_residuals(const CalibrationResult& result, PictureText* text = nullptr);
 
 /// Per-view RMS as horizontal bars with the outliers counted per view; flagged views
