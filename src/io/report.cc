@@ -917,7 +917,9 @@ std::string report_html(const std::vector<View>& views, const CalibrationResult&
   static const std::pair<const char*, const char*> kPictureTitles[] = {
       {"residuals.png", "Residuals"},   {"view_rms.png", "RMS per view"},
       {"coverage.png", "Coverage"},     {"distortion.png", "Distortion"},
-      {"poses.png", "Board poses"},     {"worst_view.png", "Worst view"}};
+      {"poses.png", "Board poses"},     {"uncertainty.png", "Projection uncertainty"},
+      {"uncertainty_distance.png", "Uncertainty against distance"},
+      {"worst_view.png", "Worst view"}};
   const auto picture_id = [](const std::string& picture) {
     return "picture-" + picture.substr(0, picture.find('.'));
   };
