@@ -9,7 +9,7 @@
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
 
-#include "camcalib/homography.h"
+#include "homography.h"
 #include "pipeline/covariance.h"
 #include "pipeline/diagnostics.h"
 #include "pipeline/initialise.h"
@@ -378,9 +378,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
     result.num_points += inliers;
     result.num_outliers += vr.num_outliers;
   }
-  for (const ViewResult& vr : result.views) {
-    if (!vr.used) result.num_outliers += vr.num_outliers;  // dropped views' outliers
-  }
+  result.num_points_all = all_points;
   result.rms_px = std::sqrt(ssr / std::max(1, result.num_points));
   result.rms_all_px = std::sqrt(ssr_all / std::max(1, all_points));
   result.stages.push_back({"refinement", result.rms_px});
@@ -458,11 +456,12 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
       held_system && cov_basis.cols() < basis.cols() ? *held_system : *final_system, cov,
       cov_basis);
   const int dof = 2 * result.num_points - result.num_free_parameters;
+  // Also with every parameter held (k = 0): the noise of the residuals, for the summary.
+  if (dof > 0) result.pixel_noise_px = std::sqrt(ssr / dof);
   if (dof > 0 && k > 0) {
     const double sigma2 = ssr / dof;
     result.covariance = sigma2 * cov_basis * cov.covariance_tangent * cov_basis.transpose();
     result.std_dev = result.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
-    result.pixel_noise_px = std::sqrt(sigma2);
   } else if (k > 0) {
     result.warnings.push_back("no redundancy (2 x points <= free parameters): standard "
                               "deviations cannot be estimated and are reported as 0");
@@ -488,8 +487,10 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   detail::add_diagnostics(views, final_system->S, basis, &result);
 
   result.status = Status::kSuccess;
-  result.message = "calibrated from " + std::to_string(result.num_used_views) + " views and " +
-                   std::to_string(result.num_points) + " points, RMS " +
+  // The counts in the words of the summary, the JSON file and the report (calibrate.h).
+  result.message = "calibrated from " + std::to_string(result.num_used_views) + " views: " +
+                   std::to_string(result.num_points) + " inliers of " +
+                   std::to_string(result.num_points_all) + " points, RMS " +
                    format_px(result.rms_px) + " px per point";
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;

@@ -103,15 +103,20 @@ void expect_json_equals_result(const Json& j, const CalibrationResult& r) {
     }
   }
   EXPECT_EQ(number(j["rms_px"]), r.rms_px);
-  // "points" counts the outliers too, as each view's "points" does.
-  EXPECT_EQ(j["points"].get<int>() - j["outliers"].get<int>(), r.num_points);
+  // "points" counts the outliers too, as each view's "points" does: all = inliers + outliers.
+  EXPECT_EQ(j["points"].get<int>(), r.num_points_all);
+  EXPECT_EQ(j["inliers"].get<int>(), r.num_points);
   EXPECT_EQ(j["outliers"].get<int>(), r.num_outliers);
+  EXPECT_EQ(r.num_points_all, r.num_points + r.num_outliers);
+  EXPECT_EQ(number(j["pixel_noise_px"]), r.pixel_noise_px);
+  EXPECT_EQ(number(j["robust_sigma_px"]), r.robust_sigma_px);
   ASSERT_EQ(j["views"].size(), r.views.size());
   for (std::size_t i = 0; i < r.views.size(); ++i) {
     const Json& v = j["views"][i];
     EXPECT_EQ(v["name"], r.views[i].name);
     EXPECT_EQ(v["points"].get<int>(), r.views[i].num_points);
     EXPECT_EQ(v["outliers"].get<int>(), r.views[i].num_outliers);
+    EXPECT_EQ(v["inliers"].get<int>(), r.views[i].num_points - r.views[i].num_outliers);
     EXPECT_EQ(number(v["rms_px"]), r.views[i].rms_px);
     for (int k = 0; k < 3; ++k) {
       EXPECT_EQ(number(v["rvec"][k]), r.views[i].T_cam_board.rvec()[k]);
@@ -175,6 +180,34 @@ TEST(CalibApp, JsonOnTheDataSetHasTheLibrarysNumbers) {
   EXPECT_TRUE(j["warnings"].is_array());
 }
 
+// One set of numbers: the summary, the JSON file and the report say the same counts
+// (all points, inliers, outliers) and the same two sigmas, in the same words.
+TEST(CalibApp, SummaryJsonAndReportSayTheSameCountsAndSigmas) {
+  TempDir tmp;
+  const std::string out = tmp.file("camera.json"), report = tmp.file("report");
+  const RunResult run = run_app(
+      tmp, args_with({"--corners", kData, "--output", out, "--report", report}, kDataArgs));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const Json j = Json::parse(read_text(out));
+  const CalibrationResult r = calibrate(read_corner_dir(kData, 25.0).views, data_options());
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_GT(r.num_outliers, 0);
+  const std::string counts = std::to_string(j["points"].get<int>()) + " points in 13 views: " +
+                             std::to_string(j["inliers"].get<int>()) + " inliers, " +
+                             std::to_string(j["outliers"].get<int>()) + " outliers rejected";
+  EXPECT_EQ(counts, point_counts_text(r));
+  EXPECT_EQ(j["points"], 702);
+  EXPECT_THAT(run.out, HasSubstr("(" + counts + ")"));
+  const std::string html = read_text(report + "/index.html");
+  EXPECT_THAT(html, HasSubstr("(" + counts + ")"));
+  char sigmas[96];
+  std::snprintf(sigmas, sizeof sigmas, "Pixel noise %.3g px per axis (inliers); robust sigma %.3g px",
+                number(j["pixel_noise_px"]), number(j["robust_sigma_px"]));
+  EXPECT_THAT(run.out, HasSubstr(sigmas));
+  EXPECT_THAT(html, HasSubstr(sigmas));
+  EXPECT_EQ(noise_text(r).rfind(sigmas, 0), 0u) << noise_text(r);
+}
+
 // Without outlier rejection the fit is cv::calibrateCamera's (data/README.md's reference
 // values), and left02, with its misplaced corner, is the worst view.
 TEST(CalibApp, KeepOutliersFitsEveryPointLikeOpenCv) {
@@ -189,7 +222,7 @@ TEST(CalibApp, KeepOutliersFitsEveryPointLikeOpenCv) {
   EXPECT_NEAR(number(j["intrinsics"]["fx"]), 536.07, 0.01);
   EXPECT_NEAR(number(j["intrinsics"]["cy"]), 235.54, 0.01);
   EXPECT_NEAR(number(j["rms_px"]), 0.4087, 1e-4);
-  EXPECT_THAT(run.out, HasSubstr("left02.txt      54         0    1.2198      1.2198  <- worst"));
+  EXPECT_THAT(run.out, HasSubstr("left02.txt      54       54         0    1.2198      1.2198  <- worst"));
   CalibrationOptions options = data_options();
   options.reject_outliers = false;
   expect_json_equals_result(j, calibrate(read_corner_dir(kData, 25.0).views, options));
@@ -1167,7 +1200,7 @@ TEST(CalibAppReport, FilesArePngsNotBlankAndIndexRefersToEach) {
   }
   // The table: every parameter with its std dev, the RMS, the outliers, every view.
   for (const char* text : {"<table>", ">fx<", ">k3<", "&plusmn;", "held", "RMS reprojection error",
-                           "Outliers: ", "left14.jpg", "<th>outliers</th>"}) {
+                           "outliers rejected", "left14.jpg", "<th>inliers</th>", "<th>outliers</th>"}) {
     EXPECT_THAT(html, HasSubstr(text));
   }
   // Self-contained: nothing fetched from elsewhere.
@@ -1304,6 +1337,64 @@ TEST(CalibAppUndistort, CopiesFromJsonAndYamlEqualTheLibrarys) {
       options.alpha = alpha;
       expect_camera_files(out, build_undistort_maps(camera.camera, cv::Size(640, 480), options));
     }
+  }
+}
+
+// --images takes image files or a glob pattern as calibrate's --images does: the copies
+// are those of the directory.
+TEST(CalibAppUndistort, ImageFilesAndAGlobGiveTheCopiesOfTheDirectory) {
+  TempDir tmp;
+  const std::string images = png_image_dir(tmp);
+  write_text(images + "/notes.txt", "not an image");
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", tmp.file("c.json")}, kDataArgs))
+                .exit_code,
+            0);
+  const auto undistort = [&](std::vector<std::string> images_args, const std::string& out) {
+    std::vector<std::string> args = {"undistort", "--calibration", tmp.file("c.json"), "--images"};
+    args.insert(args.end(), images_args.begin(), images_args.end());
+    args.insert(args.end(), {"--out", out});
+    return run_app(tmp, args);
+  };
+  const RunResult from_dir = undistort({images}, tmp.file("from_dir"));
+  ASSERT_EQ(from_dir.exit_code, 0) << from_dir.err;
+  const RunResult from_glob = undistort({images + "/*"}, tmp.file("from_glob"));
+  ASSERT_EQ(from_glob.exit_code, 0) << from_glob.err;
+  EXPECT_THAT(from_glob.out, HasSubstr("undistorted 2 of 2 images"));
+  EXPECT_THAT(from_glob.err, HasSubstr("note: " + images + "/notes.txt: not an image file"));
+  const RunResult from_files = undistort({images + "/left12.png"}, tmp.file("from_files"));
+  ASSERT_EQ(from_files.exit_code, 0) << from_files.err;
+  EXPECT_THAT(from_files.out, HasSubstr("undistorted 1 of 1 images"));
+  for (const char* name : {"left01.png", "left12.png", "undistorted_camera.json"}) {
+    const std::string expected = read_text(tmp.file("from_dir") + "/" + name);
+    ASSERT_FALSE(expected.empty()) << name;
+    EXPECT_EQ(read_text(tmp.file("from_glob") + "/" + name), expected) << name;
+  }
+  EXPECT_EQ(read_text(tmp.file("from_files") + "/left12.png"),
+            read_text(tmp.file("from_dir") + "/left12.png"));
+  EXPECT_FALSE(fs::exists(tmp.file("from_files") + "/left01.png"));
+
+  // A pattern that matches nothing, a missing file, and two images of one name (their
+  // copies would overwrite each other) exit 3 and write nothing.
+  const std::string other = tmp.subdir("other");
+  fs::copy_file(images + "/left01.png", other + "/left01.png");
+  struct Case {
+    std::vector<std::string> images;
+    std::string message;
+  };
+  const Case cases[] = {
+      {{images + "/*.bmp"}, images + "/*.bmp: no file matches the pattern"},
+      {{images + "/left01.png", images + "/missing.png"}, images + "/missing.png: cannot read: "},
+      {{images + "/left01.png", other}, other + ": is a directory"},
+      {{images + "/left01.png", other + "/left01.png"}, "has the file name of " + images + "/left01.png"},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    const std::string out = tmp.file("refused" + std::to_string(k++));
+    const RunResult run = undistort(c.images, out);
+    EXPECT_EQ(run.exit_code, 3) << c.message << "\n" << run.err;
+    EXPECT_THAT(run.err, HasSubstr(c.message));
+    EXPECT_THAT(run.err, Not(HasSubstr(":0:")));
+    EXPECT_FALSE(fs::exists(out)) << c.message;
   }
 }
 
