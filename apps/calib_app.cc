@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -41,6 +42,7 @@
 #include "camcalib/io/detect.h"
 #include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
+#include "camcalib/compare.h"
 #include "camcalib/io/undistort_dir.h"
 #include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
@@ -601,7 +603,8 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   app.set_version_flag("--version", std::string(kProgram) + " " + kVersion);
   app.footer(calibrate_footer() +
              "Each sub-command has its own --help: calib_app calibrate --help,\n"
-             "calib_app undistort --help.\n");
+             "calib_app undistort --help, calib_app compare --help (compare A B [C ...]:\n"
+             "how different calibrations of one camera are, as mrcal's projection_diff).\n");
   CalibrateFlags flags;
   add_calibrate_options(&app, options, &flags);
   CLI::App* calibrate_cmd = app.add_subcommand(
@@ -1213,7 +1216,108 @@ int run_undistort(const UndistortAppOptions& options) {
   return kExitSuccess;
 }
 
+// "calib_app compare A B [C ...]": how different the calibrations are where it matters
+// (compare_cameras(), as mrcal's projection_diff), A against each of the others.
+int run_compare(int argc, char** argv) {
+  CLI::App app{"Compare calibrations of one camera: the pixel difference of projecting the same "
+               "rays through A and B after fitting the rotation between their frames (at "
+               "infinity; a full transform at --distance), as mrcal's projection_diff",
+               "calib_app compare"};
+  app.formatter(std::make_shared<HelpFormatter>());
+  std::vector<std::string> files;
+  double distance = std::numeric_limits<double>::infinity();
+  std::string output, report_dir;
+  int grid = 60;
+  app.add_option("files", files, "Calibration files (camcalib JSON, OpenCV or ROS YAML), the "
+                                 "first compared with each of the others")
+      ->required()
+      ->expected(2, 1000)
+      ->type_name("FILE");
+  app.add_option("--distance", distance, "Points at this distance along the rays (the files' "
+                                         "board units) instead of at infinity")
+      ->type_name("D")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--output", output, "Write the differences as JSON (docs/formats.md)")->type_name("FILE");
+  app.add_option("--report", report_dir, "Write a PNG map of each difference into this directory")
+      ->type_name("DIR");
+  app.add_option("--grid", grid, "Grid columns over the image")->type_name("N")->check(CLI::Range(2, 1000));
+  app.footer(std::string("\nExit codes: 0 compared, 2 usage error, 3 a file cannot be read or "
+                         "written or has no image size, 4 the cameras cannot be compared (e.g. "
+                         "different image sizes).\n") + docs_help());
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    print_error(e.what());
+    std::cerr << "Run 'calib_app compare --help' for the options.\n";
+    return kExitUsage;
+  }
+  std::vector<Camera> cameras;
+  for (const std::string& file : files) {
+    const CalibrationFile read = read_calibration(file);
+    if (!read.ok()) {
+      print_error(read.error->to_string());
+      return kExitInput;
+    }
+    if (read.camera.image_width() <= 0 || read.camera.image_height() <= 0) {
+      print_error(file + ": has no image size; compare needs it (calibrate with --image-size)");
+      return kExitInput;
+    }
+    cameras.push_back(read.camera);
+  }
+  CompareOptions compare;
+  compare.distance = distance;
+  compare.grid_columns = grid;
+  std::vector<CameraDifference> differences;
+  for (std::size_t i = 1; i < cameras.size(); ++i) {
+    CameraDifference d = compare_cameras(cameras[0], cameras[i], compare);
+    if (!d.ok) {
+      print_error(files[0] + " and " + files[i] + " cannot be compared: " + d.problem);
+      return kExitCalibration;
+    }
+    differences.push_back(std::move(d));
+  }
+  if (!report_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(report_dir, ec);
+    for (std::size_t i = 0; i < differences.size(); ++i) {
+      const std::string path = report_dir + "/difference_" + std::to_string(i + 1) + ".png";
+      const IoStatus written = write_difference_map(
+          path, differences[i], cameras[0].image_width(), cameras[0].image_height(),
+          "Projection difference " + std::filesystem::path(files[0]).filename().string() + " vs " +
+              std::filesystem::path(files[i + 1]).filename().string());
+      if (!written.ok()) {
+        print_error(written.error->to_string());
+        return kExitInput;
+      }
+    }
+  }
+  if (!output.empty()) {
+    const IoStatus written = write_comparison_json(output, files, distance, differences);
+    if (!written.ok()) {
+      print_error(written.error->to_string());
+      return kExitInput;
+    }
+  }
+  std::cout << "Projection difference from " << files[0] << " ("
+            << (std::isinf(distance) ? std::string("at infinity, rotation fitted")
+                                     : format("at distance %g, transform fitted", distance))
+            << " within " << format("%.0f", std::min(cameras[0].image_width(), cameras[0].image_height()) / 6.0)
+            << " px of the centre):\n";
+  for (std::size_t i = 0; i < differences.size(); ++i) {
+    const CameraDifference& d = differences[i];
+    std::cout << "  " << files[i + 1] << ": median " << format("%.3g", d.median_px) << " px, 95% "
+              << format("%.3g", d.p95_px) << " px, max " << format("%.3g", d.max_px)
+              << " px; rotation " << format("%.3g", Eigen::AngleAxisd(d.R_b_a).angle() * 180.0 / M_PI)
+              << " deg\n";
+  }
+  if (!output.empty()) std::cout << "Wrote " << output << "\n";
+  if (!report_dir.empty()) std::cout << "Wrote the maps into " << report_dir << "\n";
+  return kExitSuccess;
+}
+
 int run(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "compare") return run_compare(argc - 1, argv + 1);
   AppOptions options;
   UndistortAppOptions undistort_options;
   bool undistort = false;

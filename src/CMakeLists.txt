@@ -12,6 +12,7 @@ add_library(camcalib
   distortion_init.cc
   calibrate.cc
   uncertainty.cc
+  compare.cc
   models/double_sphere.cc
   models/eucm.cc
   models/kb4.cc

@@ -53,6 +53,9 @@ if(CAMCALIB_BUILD_IO)
   # Projection uncertainty against mrcal 2.2 (python3-mrcal) and a Monte Carlo.
   camcalib_add_test(uncertainty_test SOURCES uncertainty_test.cc
                     LIBS nlohmann_json::nlohmann_json)
+  # compare_cameras() against mrcal's projection_diff.
+  camcalib_add_test(compare_test SOURCES compare_test.cc
+                    LIBS camcalib::io nlohmann_json::nlohmann_json)
   if(TARGET calib_app)
     camcalib_add_test(calib_app_test SOURCES calib_app_test.cc
                       LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})

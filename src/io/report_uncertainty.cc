@@ -9,7 +9,9 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "camcalib/io/report.h"
 #include "camcalib/uncertainty.h"
+#include "image_codecs.h"
 
 namespace camcalib::detail {
 namespace {
@@ -49,30 +51,20 @@ std::vector<double> contour_levels(double low, double high) {
 
 }  // namespace
 
-cv::Mat draw_uncertainty_map(const CalibrationResult& result, cv::Size image_size) {
-  if (image_size.width <= 1 || image_size.height <= 1) return {};
-  // The uncertainty varies smoothly: computed on a grid of about 48 columns, then
-  // interpolated to the shown size.
-  const double step = std::max(1.0, (image_size.width - 1) / 47.0);
-  const int columns = int(std::ceil((image_size.width - 1) / step)) + 1;
-  const int rows = int(std::ceil((image_size.height - 1) / step)) + 1;
-  cv::Mat coarse(rows, columns, CV_64FC1);
-  cv::Mat coarse_valid(rows, columns, CV_8UC1, cv::Scalar(0));
+cv::Mat draw_heat_map(const cv::Mat& coarse, const cv::Mat& coarse_valid, cv::Size image_size,
+                      const std::string& title, const std::string& subtitle) {
   double low = std::numeric_limits<double>::infinity(), high = 0.0;
-  for (int i = 0; i < rows; ++i) {
-    for (int j = 0; j < columns; ++j) {
-      const Eigen::Vector2d pixel(std::min(j * step, image_size.width - 1.0),
-                                  std::min(i * step, image_size.height - 1.0));
-      const ProjectionUncertainty u = projection_uncertainty(result, pixel);
-      coarse.at<double>(i, j) = u.ok ? u.worst_sigma_px : 0.0;
-      if (u.ok) {
-        coarse_valid.at<unsigned char>(i, j) = 255;
-        low = std::min(low, u.worst_sigma_px);
-        high = std::max(high, u.worst_sigma_px);
-      }
+  for (int i = 0; i < coarse.rows; ++i) {
+    for (int j = 0; j < coarse.cols; ++j) {
+      if (!coarse_valid.at<unsigned char>(i, j)) continue;
+      low = std::min(low, coarse.at<double>(i, j));
+      high = std::max(high, coarse.at<double>(i, j));
     }
   }
-  if (!(high > 0.0)) return {};
+  if (!(high > 0.0)) {
+    high = 1e-3;
+    if (!std::isfinite(low)) low = 0.0;
+  }
   const double scale = std::min(1.0, 640.0 / image_size.width);
   const cv::Size shown(std::max(2, int(image_size.width * scale)), std::max(2, int(image_size.height * scale)));
   cv::Mat values, valid;
@@ -133,12 +125,33 @@ cv::Mat draw_uncertainty_map(const CalibrationResult& result, cv::Size image_siz
   for (auto level = levels.rbegin(); level != levels.rend(); ++level) tick(*level);
   tick(0.0);
   text(img, "px", cv::Point(bar.x, bar.y - 8), 0.4);
-  text(img, "Projection uncertainty at infinity: worst-direction 1-sigma, " + fmt("%.3g", low) +
-                " to " + fmt("%.3g", high) + " px",
-       cv::Point(20, 22), 0.5);
-  text(img, "pixel noise " + fmt("%.3g", result.pixel_noise_px) + " px; white lines: contours in px",
-       cv::Point(20, 42), 0.4);
+  text(img, title + ", " + fmt("%.3g", low) + " to " + fmt("%.3g", high) + " px", cv::Point(20, 22), 0.5);
+  text(img, subtitle, cv::Point(20, 42), 0.4);
   return img;
+}
+
+cv::Mat draw_uncertainty_map(const CalibrationResult& result, cv::Size image_size) {
+  if (image_size.width <= 1 || image_size.height <= 1) return {};
+  // The uncertainty varies smoothly: computed on a grid of about 48 columns, then
+  // interpolated to the shown size.
+  const double step = std::max(1.0, (image_size.width - 1) / 47.0);
+  const int columns = int(std::ceil((image_size.width - 1) / step)) + 1;
+  const int rows = int(std::ceil((image_size.height - 1) / step)) + 1;
+  cv::Mat coarse(rows, columns, CV_64FC1);
+  cv::Mat coarse_valid(rows, columns, CV_8UC1, cv::Scalar(0));
+  for (int i = 0; i < rows; ++i) {
+    for (int j = 0; j < columns; ++j) {
+      const Eigen::Vector2d pixel(std::min(j * step, image_size.width - 1.0),
+                                  std::min(i * step, image_size.height - 1.0));
+      const ProjectionUncertainty u = projection_uncertainty(result, pixel);
+      coarse.at<double>(i, j) = u.ok ? u.worst_sigma_px : 0.0;
+      if (u.ok) coarse_valid.at<unsigned char>(i, j) = 255;
+    }
+  }
+  return draw_heat_map(coarse, coarse_valid, image_size,
+                       "Projection uncertainty at infinity: worst-direction 1-sigma",
+                       "pixel noise " + fmt("%.3g", result.pixel_noise_px) +
+                           " px; white lines: contours in px");
 }
 
 cv::Mat draw_uncertainty_vs_distance(const CalibrationResult& result, cv::Size image_size) {
@@ -218,3 +231,34 @@ cv::Mat draw_uncertainty_vs_distance(const CalibrationResult& result, cv::Size i
 }
 
 }  // namespace camcalib::detail
+
+namespace camcalib {
+
+IoStatus write_difference_map(const std::string& path, const CameraDifference& difference,
+                              int width, int height, const std::string& title) {
+  if (!difference.ok || difference.rows < 2 || difference.columns < 2) {
+    return IoStatus::failure(path, 0, "no difference to draw: " + difference.problem);
+  }
+  cv::Mat coarse(difference.rows, difference.columns, CV_64FC1);
+  cv::Mat valid(difference.rows, difference.columns, CV_8UC1, cv::Scalar(0));
+  for (int i = 0; i < difference.rows; ++i) {
+    for (int j = 0; j < difference.columns; ++j) {
+      const double d = difference.difference_px[static_cast<size_t>(i * difference.columns + j)];
+      coarse.at<double>(i, j) = d >= 0.0 ? d : 0.0;
+      if (d >= 0.0) valid.at<unsigned char>(i, j) = 255;
+    }
+  }
+  try {
+    char subtitle[160];
+    std::snprintf(subtitle, sizeof subtitle,
+                  "median %.3g px, 95%% %.3g px, max %.3g px; white lines: contours in px",
+                  difference.median_px, difference.p95_px, difference.max_px);
+    const cv::Mat img = detail::draw_heat_map(coarse, valid, cv::Size(width, height), title, subtitle);
+    if (img.empty() || !detail::imwrite(path, img)) return IoStatus::failure(path, 0, "cannot write the picture");
+  } catch (const std::exception& e) {
+    return IoStatus::failure(path, 0, std::string("cannot draw the picture: ") + e.what());
+  }
+  return IoStatus{};
+}
+
+}  // namespace camcalib

@@ -3,11 +3,19 @@
 // distance of the point. Internal to camcalib::io (report.cc).
 #pragma once
 
+#include <string>
+
 #include <opencv2/core.hpp>
 
 #include "camcalib/calibrate.h"
 
 namespace camcalib::detail {
+
+/// A map of values (px) over an image of `image_size` from a coarse grid `coarse` (CV_64FC1
+/// covering the image corner to corner) and its mask `coarse_valid` (CV_8UC1, 0: no value,
+/// grey), with contours and a colour bar.
+cv::Mat draw_heat_map(const cv::Mat& coarse, const cv::Mat& coarse_valid, cv::Size image_size,
+                      const std::string& title, const std::string& subtitle);
 
 /// Worst-direction 1-sigma at infinity over an image of `image_size`, with contours and
 /// a colour bar; an empty Mat when the result has no uncertainty.

@@ -1194,6 +1194,40 @@ IoStatus write_result(const std::string& path, ResultFormat format,
   return detail::write_file_atomically(path, text);
 }
 
+IoStatus write_comparison_json(const std::string& path, const std::vector<std::string>& files,
+                               double distance, const std::vector<CameraDifference>& differences) {
+  OrderedJson j;
+  j["camcalib_version"] = kVersion;
+  j["reference"] = files.empty() ? std::string() : files[0];
+  j["distance"] = std::isfinite(distance) ? OrderedJson(distance) : OrderedJson(nullptr);
+  OrderedJson list = OrderedJson::array();
+  for (size_t i = 0; i < differences.size(); ++i) {
+    const CameraDifference& d = differences[i];
+    OrderedJson c;
+    c["file"] = i + 1 < files.size() ? files[i + 1] : std::string();
+    c["median_px"] = json_number_or_null(d.median_px);
+    c["p95_px"] = json_number_or_null(d.p95_px);
+    c["max_px"] = json_number_or_null(d.max_px);
+    c["rotation_rvec"] = json_vector3(Eigen::AngleAxisd(d.R_b_a).angle() *
+                                      Eigen::AngleAxisd(d.R_b_a).axis());
+    c["translation"] = json_vector3(d.t_b_a);
+    c["fitted_points"] = d.fitted_points;
+    c["columns"] = d.columns;
+    c["rows"] = d.rows;
+    OrderedJson values = OrderedJson::array();
+    for (const double v : d.difference_px) values.push_back(v >= 0.0 ? json_number_or_null(v) : nullptr);
+    c["values_px"] = std::move(values);
+    list.push_back(std::move(c));
+  }
+  if (!differences.empty()) {
+    j["median_px"] = json_number_or_null(differences[0].median_px);
+    j["p95_px"] = json_number_or_null(differences[0].p95_px);
+    j["max_px"] = json_number_or_null(differences[0].max_px);
+  }
+  j["comparisons"] = std::move(list);
+  return detail::write_file_atomically(path, j.dump(2) + "\n");
+}
+
 IoStatus write_json(const std::string& path, const CalibrationResult& result,
                     const ResultFileOptions& options) {
   return write_result(path, ResultFormat::kJson, result, options);

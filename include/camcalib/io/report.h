@@ -23,6 +23,7 @@
 
 #include "camcalib/calibrate.h"
 #include "camcalib/camera.h"
+#include "camcalib/compare.h"
 #include "camcalib/io/io_error.h"
 
 namespace camcalib {
@@ -106,5 +107,11 @@ IoStatus check_report_dir(const std::string& dir);
 /// `views` are parallel to `result.views`. Needs a successful result.
 IoStatus write_report(const std::string& dir, const std::vector<View>& views,
                       const CalibrationResult& result, const ReportOptions& options = {});
+
+/// The difference map of `calib_app compare` (compare_cameras()) over the width x height
+/// image as a PNG at `path`: colour with contours in px. Fails (path, no line) when the
+/// difference is not ok or the file cannot be written.
+IoStatus write_difference_map(const std::string& path, const CameraDifference& difference,
+                              int width, int height, const std::string& title);
 
 }  // namespace camcalib

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "camcalib/calibrate.h"
+#include "camcalib/compare.h"
 #include "camcalib/camera.h"
 #include "camcalib/io/io_error.h"
 
@@ -136,5 +137,13 @@ struct CalibrationFile {
 /// 14 values: pinhole-radtan, or opencv8 when k4..k6 are not all zero; thin-prism and
 /// tilt coefficients must be zero). Errors name the key, with its line for JSON.
 CalibrationFile read_calibration(const std::string& path);
+
+/// The JSON of `calib_app compare` (docs/formats.md): the reference file, the distance
+/// (null: infinity) and one entry per other file with "median_px", "p95_px", "max_px", the
+/// fitted "rotation_rvec" (A to B, radians) and "translation", and the grid of differences;
+/// the first comparison's median_px, p95_px and max_px also at the top level. Written
+/// atomically.
+IoStatus write_comparison_json(const std::string& path, const std::vector<std::string>& files,
+                               double distance, const std::vector<CameraDifference>& differences);
 
 }  // namespace camcalib
