@@ -1471,3 +1471,66 @@ TEST(CalibAppUndistort, CameraFileThatCannotBeWrittenExitsThree) {
 
 }  // namespace
 }  // namespace camcalib
+
+namespace camcalib {
+namespace {
+
+// calib_app compare: a calibration against itself is 0 everywhere; the JSON and the map;
+// every error path with its exit code.
+TEST(CalibAppCompare, AgainstItselfIsZeroWithJsonAndMap) {
+  TempDir tmp;
+  const std::string a = tmp.file("a.json");
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", a, "--quiet"}, kDataArgs)).exit_code, 0);
+  const std::string out = tmp.file("diff.json");
+  const std::string report = tmp.file("maps");
+  const RunResult run = run_app(tmp, {"compare", a, a, "--output", out, "--report", report});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.out, HasSubstr("median 0 px, 95% 0 px, max 0 px"));
+  const Json j = Json::parse(read_text(out));
+  EXPECT_EQ(number(j["median_px"]), 0.0);
+  EXPECT_EQ(number(j["max_px"]), 0.0);
+  ASSERT_EQ(j["comparisons"].size(), 1u);
+  EXPECT_EQ(j["comparisons"][0]["columns"].get<int>(), 60);
+  EXPECT_EQ(j["comparisons"][0]["rows"].get<int>(), 45);
+  EXPECT_EQ(j["comparisons"][0]["values_px"].size(), 60u * 45u);
+  EXPECT_TRUE(j["distance"].is_null());
+  EXPECT_TRUE(is_png_file(report + "/difference_1.png"));
+
+  // At a finite distance, and against a second, different calibration.
+  const std::string b = tmp.file("b.json");
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", b, "--quiet", "--distortion",
+                                    "k1,k2"}, kDataArgs)).exit_code, 0);
+  const RunResult two = run_app(tmp, {"compare", a, a, b, "--distance", "500", "--output", out});
+  ASSERT_EQ(two.exit_code, 0) << two.err;
+  const Json k = Json::parse(read_text(out));
+  ASSERT_EQ(k["comparisons"].size(), 2u);
+  EXPECT_EQ(number(k["distance"]), 500.0);
+  EXPECT_GT(number(k["comparisons"][1]["max_px"]), 0.01);
+}
+
+TEST(CalibAppCompare, ErrorsExitWithTheirCodes) {
+  TempDir tmp;
+  const std::string a = tmp.file("a.json");
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", a, "--quiet"}, kDataArgs)).exit_code, 0);
+  EXPECT_EQ(run_app(tmp, {"compare", a}).exit_code, 2);  // one file
+  EXPECT_EQ(run_app(tmp, {"compare", a, a, "--distance", "-1"}).exit_code, 2);
+  const RunResult missing = run_app(tmp, {"compare", a, tmp.file("none.json")});
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_THAT(missing.err, HasSubstr("calib_app: error: " + tmp.file("none.json")));
+  // Another image size: the cameras cannot be compared.
+  const std::string small = tmp.file("small.json");
+  ASSERT_EQ(run_app(tmp, {"--corners", kData, "--square", "25", "--image-size", "800x600",
+                          "--output", small, "--quiet"}).exit_code, 0);
+  const RunResult sizes = run_app(tmp, {"compare", a, small});
+  EXPECT_EQ(sizes.exit_code, 4);
+  EXPECT_THAT(sizes.err, HasSubstr("image sizes differ"));
+  // No image size.
+  const std::string unsized = tmp.file("unsized.json");
+  ASSERT_EQ(run_app(tmp, {"--corners", kData, "--square", "25", "--output", unsized, "--quiet"}).exit_code, 0);
+  const RunResult none = run_app(tmp, {"compare", unsized, a});
+  EXPECT_EQ(none.exit_code, 3);
+  EXPECT_THAT(none.err, HasSubstr("has no image size"));
+}
+
+}  // namespace
+}  // namespace camcalib
