@@ -46,6 +46,7 @@
 #include "camcalib/io/undistort_dir.h"
 #include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
+#include "rig_command.h"
 
 namespace {
 
@@ -120,6 +121,7 @@ struct AppOptions {
   bool from_images() const { return !images.empty(); }
   cv::Size pattern;  // (cols, rows) inner corners, with --images.
   ChessboardDetector detector = ChessboardDetector::kAuto;
+  std::uint64_t max_pixels = 100'000'000;  // --max-pixels.
   std::string save_corners_dir;
   std::string report_dir;
   double square = 1.0;
@@ -322,6 +324,13 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
                    ? std::string()
                    : "'" + text + "' is not auto, sb or classic";
       });
+  app->add_option("--max-pixels", options->max_pixels,
+                  "With --images: skip (with a warning) images of more pixels than this "
+                  "(width x height), refused from the file's header before they are decoded")
+      ->type_name("PIXELS")
+      ->capture_default_str()
+      ->group(input)
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1'000'000'000'000}));
   app->add_option("--save-corners", options->save_corners_dir,
                   "With --images: write one grid corner file per image with a board into DIR "
                   "(created), for --corners")
@@ -603,8 +612,9 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   app.set_version_flag("--version", std::string(kProgram) + " " + kVersion);
   app.footer(calibrate_footer() +
              "Each sub-command has its own --help: calib_app calibrate --help,\n"
-             "calib_app undistort --help, calib_app compare --help (compare A B [C ...]:\n"
-             "how different calibrations of one camera are, as mrcal's projection_diff).\n");
+             "calib_app undistort --help, calib_app rig --help (a rig of cameras),\n"
+             "calib_app compare --help (compare A B [C ...]: how different calibrations of\n"
+             "one camera are, as mrcal's projection_diff).\n");
   CalibrateFlags flags;
   add_calibrate_options(&app, options, &flags);
   CLI::App* calibrate_cmd = app.add_subcommand(
@@ -674,7 +684,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
     return usage_error("--corners and --images are two sources of the views: give one");
   }
   if (!options->from_images()) {
-    for (const char* flag : {"--pattern", "--detector", "--save-corners"}) {
+    for (const char* flag : {"--pattern", "--detector", "--save-corners", "--max-pixels"}) {
       if (given(flag)) return usage_error(std::string(flag) + " goes with --images DIR");
     }
   } else if (flags.pattern.empty()) {
@@ -916,6 +926,7 @@ InputViews load_image_views(const AppOptions& options) {
   DetectOptions detect_options;
   detect_options.detector = options.detector;
   detect_options.num_threads = options.threads;
+  detect_options.max_pixels = options.max_pixels;
   ProgressDisplay progress("detect", !options.quiet);
   detect_options.progress = [&](const DetectProgress& p) {
     progress.update(p, p.found ? "board found" : "no board");
@@ -983,6 +994,9 @@ const char* hint_for(Status status) {
     case Status::kNoConvergence:
       return "check the corner files for mismatched points, or estimate less "
              "(--distortion k1,k2)";
+    case Status::kDisconnectedCameras:
+      return "take frames in which the cut-off cameras and a connected one see the board at "
+             "once";
     case Status::kInvalidInput:
       return "check the corner files and the options";
     case Status::kSuccess:
@@ -1317,6 +1331,8 @@ int run_compare(int argc, char** argv) {
 }
 
 int run(int argc, char** argv) {
+  // calib_app rig and calib_app compare have their own flags (rig_command.cc, run_compare()).
+  if (argc > 1 && std::string(argv[1]) == "rig") return camcalib::app::run_rig(argc - 1, argv + 1);
   if (argc > 1 && std::string(argv[1]) == "compare") return run_compare(argc - 1, argv + 1);
   AppOptions options;
   UndistortAppOptions undistort_options;

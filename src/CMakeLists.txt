@@ -13,6 +13,7 @@ add_library(camcalib
   calibrate.cc
   uncertainty.cc
   compare.cc
+  rig.cc
   models/double_sphere.cc
   models/eucm.cc
   models/kb4.cc
@@ -25,6 +26,7 @@ add_library(camcalib
   pipeline/initialise.cc
   pipeline/outliers.cc
   pipeline/problem.cc
+  pipeline/rig_cost.cc
   pipeline/views.cc
 )
 add_library(camcalib::camcalib ALIAS camcalib)
