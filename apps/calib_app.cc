@@ -43,6 +43,7 @@
 #include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
 #include "camcalib/compare.h"
+#include "camcalib/model_selection.h"
 #include "camcalib/io/undistort_dir.h"
 #include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
@@ -130,6 +131,7 @@ struct AppOptions {
   int image_height = 0;
   bool skew = false;
   CameraModel model = CameraModel::kPinholeRadtan;
+  bool model_auto = false;   // --model auto: chosen by cross-validation (select_model()).
   bool model_given = false;  // --model on the command line (else a guess's model counts).
   std::string distortion;  // Empty: every coefficient of the model.
   bool fix_principal_point = false;
@@ -381,7 +383,8 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
   app->add_option("--model", flags->model,
                   "Lens model: pinhole-radtan (the default; k1 k2 k3 p1 p2), opencv8 (k1..k6 "
                   "p1 p2), kb4 (fisheye, k1..k4), ds (double sphere, xi alpha), eucm (alpha "
-                  "beta); docs/method.md")
+                  "beta), or auto (chosen by cross-validation over the views: the simplest "
+                  "model not worse than the best by 5%); docs/method.md")
       ->type_name("NAME")
       ->group(model);
   app->add_option("--distortion", options->distortion,
@@ -706,7 +709,16 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   if (!flags.image_size.empty()) {
     parse_image_size(flags.image_size, &options->image_width, &options->image_height);
   }
-  if (const std::optional<CameraModel> model =
+  if (flags.model == "auto") {
+    if (!options->distortion.empty()) {
+      return usage_error("--model auto chooses the coefficients too: leave out --distortion");
+    }
+    if (!options->initial_guess.empty()) {
+      return usage_error("--model auto does not take an --initial-guess (its model would decide)");
+    }
+    options->model_auto = true;
+    options->model_given = true;
+  } else if (const std::optional<CameraModel> model =
           model_from_name(flags.model.empty() ? "pinhole-radtan" : flags.model)) {
     options->model = *model;
     options->model_given = !flags.model.empty();
@@ -1436,6 +1448,39 @@ int run(int argc, char** argv) {
     return kExitUsage;
   }
 
+  // --model auto: every candidate scored by cross-validation, the chosen one calibrated.
+  std::vector<ModelCandidate> model_selection;
+  if (options.model_auto) {
+    const ModelSelection selection =
+        select_model(input.views, default_model_candidates(calibration));
+    if (!selection.ok) {
+      print_error("--model auto: " + selection.problem);
+      return kExitCalibration;
+    }
+    if (!options.quiet) {
+      std::cout << "Model selection (" << selection.folds
+                << "-fold cross-validation over the views: RMS per point of held-out views, "
+                   "their poses refitted):\n";
+      for (std::size_t i = 0; i < selection.candidates.size(); ++i) {
+        const ModelCandidate& c = selection.candidates[i];
+        std::cout << "  " << c.name << std::string(c.name.size() < 34 ? 34 - c.name.size() : 1, ' ');
+        if (c.ok) {
+          std::cout << format("cv %8.4f px", c.cv_rms_px) << format("   fit %8.4f px", c.rms_px);
+        } else {
+          std::cout << "failed: " << c.problem;
+        }
+        if (static_cast<int>(i) == selection.chosen) std::cout << "   <- chosen";
+        std::cout << "\n";
+      }
+      std::cout << "\n";
+    }
+    calibration = selection.candidates[static_cast<std::size_t>(selection.chosen)].options;
+    model_selection = selection.candidates;
+    for (std::size_t i = 0; i < model_selection.size(); ++i) {
+      model_selection[i].options.initial_guess.reset();
+    }
+  }
+
   const CalibrationResult result = calibrate(input.views, calibration);
   if (!options.quiet) {
     for (const std::string& w : result.warnings) std::cerr << kProgram << ": warning: " << w << "\n";
@@ -1456,6 +1501,7 @@ int run(int argc, char** argv) {
     if (options.square_given) board.square = options.square;
     file_options.board = board;
     file_options.calibration = calibration;
+    file_options.model_selection = model_selection;
     std::vector<std::string> warnings;
     const IoStatus written =
         write_result(options.output, *options.format, result, file_options, &warnings);

@@ -13,6 +13,7 @@ add_library(camcalib
   calibrate.cc
   uncertainty.cc
   compare.cc
+  model_selection.cc
   rig.cc
   models/double_sphere.cc
   models/eucm.cc

@@ -58,6 +58,8 @@ if(CAMCALIB_BUILD_IO)
   # compare_cameras() against mrcal's projection_diff.
   camcalib_add_test(compare_test SOURCES compare_test.cc
                     LIBS camcalib::io nlohmann_json::nlohmann_json)
+  # --model auto: k-fold cross-validation over whole views.
+  camcalib_add_test(model_selection_test SOURCES model_selection_test.cc LIBS camcalib::io)
   if(TARGET calib_app)
     camcalib_add_test(calib_app_test SOURCES calib_app_test.cc
                       LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})

@@ -298,6 +298,21 @@ std::string json_text(const CalibrationResult& result, const ResultFileOptions& 
                                    {"values_px", std::move(values)}};
   }
   j["warnings"] = result.warnings;
+  if (!options.model_selection.empty()) {
+    OrderedJson candidates = OrderedJson::array();
+    for (const ModelCandidate& c : options.model_selection) {
+      OrderedJson e;
+      e["model"] = c.name;
+      e["cv_rms_px"] = c.ok ? json_number_or_null(c.cv_rms_px) : OrderedJson(nullptr);
+      e["rms_px"] = c.ok ? json_number_or_null(c.rms_px) : OrderedJson(nullptr);
+      e["coefficients"] = c.num_coefficients;
+      e["chosen"] = c.options.model == camera.model() &&
+                    c.options.coefficients == options.calibration.value_or(CalibrationOptions{}).coefficients;
+      if (!c.ok) e["problem"] = c.problem;
+      candidates.push_back(std::move(e));
+    }
+    j["model_selection"] = std::move(candidates);
+  }
   // nlohmann writes the shortest decimal that reads back to the same double.
   return j.dump(2) + "\n";
 }

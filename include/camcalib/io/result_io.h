@@ -25,6 +25,7 @@
 
 #include "camcalib/calibrate.h"
 #include "camcalib/compare.h"
+#include "camcalib/model_selection.h"
 #include "camcalib/camera.h"
 #include "camcalib/io/io_error.h"
 
@@ -75,6 +76,8 @@ struct ResultFileOptions {
   /// `options`, a comment in ROS and Kalibr files). Nothing: only what the result tells
   /// (the model and the estimated coefficients).
   std::optional<CalibrationOptions> calibration;
+  /// --model auto's candidates and scores (JSON "model_selection"); empty: not written.
+  std::vector<ModelCandidate> model_selection;
 };
 
 /// camcalib JSON. Image size `null` when the result's camera has none.

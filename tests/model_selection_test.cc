@@ -1,0 +1,86 @@
+// select_model() (camcalib/model_selection.h): a pinhole model for pinhole data, a
+// wide-angle model for a fisheye, on synthetic sets with truth and on OpenCV's sample.
+#include "camcalib/model_selection.h"
+
+#include <cstdio>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "camcalib/io/corner_io.h"
+#include "support/synthetic.h"
+
+namespace camcalib {
+namespace {
+
+void print_table(const ModelSelection& s) {
+  for (size_t i = 0; i < s.candidates.size(); ++i) {
+    const ModelCandidate& c = s.candidates[i];
+    std::printf("  %-34s %s cv %.4f px, fit %.4f px%s\n", c.name.c_str(), c.ok ? "ok" : "--",
+                c.cv_rms_px, c.rms_px, static_cast<int>(i) == s.chosen ? "  <- chosen" : "");
+  }
+}
+
+CalibrationOptions sized(int w, int h) {
+  CalibrationOptions options;
+  options.image_width = w;
+  options.image_height = h;
+  return options;
+}
+
+TEST(ModelSelection, PinholeDataGetAPinholeModel) {
+  testing::SyntheticOptions board;
+  board.num_views = 15;
+  board.noise_px = 0.3;
+  board.distance = 1.5;
+  const auto scene = testing::make_scene(testing::default_synthetic_camera(), board);
+  const ModelSelection s = select_model(scene.views, default_model_candidates(sized(1280, 960)));
+  print_table(s);
+  ASSERT_TRUE(s.ok) << s.problem;
+  EXPECT_EQ(s.candidates[s.chosen].options.model, CameraModel::kPinholeRadtan);
+}
+
+TEST(ModelSelection, AFisheyeGetsAWideAngleModel) {
+  // An equidistant (kb4) fisheye with boards up to 80 degrees from the axis.
+  CameraParams p = CameraParams::Zero(model_info(CameraModel::kKb4).num_params);
+  p[kFx] = p[kFy] = 360.0;
+  p[kCx] = 639.5;
+  p[kCy] = 479.5;
+  p[kNumCommonParams] = 0.01;
+  const Camera truth(CameraModel::kKb4, p, 1280, 960);
+  testing::SyntheticOptions board;
+  board.num_views = 15;
+  board.noise_px = 0.3;
+  board.rows = 6;
+  board.cols = 8;
+  board.distance = 1.2;
+  const auto scene = testing::make_wide_scene(truth, board, 80.0 * M_PI / 180.0);
+  const ModelSelection s = select_model(scene.views, default_model_candidates(sized(1280, 960)));
+  print_table(s);
+  ASSERT_TRUE(s.ok) << s.problem;
+  const CameraModel chosen = s.candidates[s.chosen].options.model;
+  EXPECT_TRUE(chosen == CameraModel::kKb4 || chosen == CameraModel::kDoubleSphere ||
+              chosen == CameraModel::kEucm)
+      << s.candidates[s.chosen].name;
+}
+
+TEST(ModelSelection, OpenCvSampleGetsAPinholeModel) {
+  const CornerDirResult dir = read_corner_dir(CAMCALIB_SOURCE_DIR "/data/left", 25.0);
+  ASSERT_TRUE(dir.ok());
+  const ModelSelection s = select_model(dir.views, default_model_candidates(sized(640, 480)));
+  print_table(s);
+  ASSERT_TRUE(s.ok) << s.problem;
+  EXPECT_EQ(s.candidates[s.chosen].options.model, CameraModel::kPinholeRadtan);
+}
+
+TEST(ModelSelection, TooFewViewsSaySo) {
+  testing::SyntheticOptions board;
+  board.num_views = 3;
+  const auto scene = testing::make_scene(testing::default_synthetic_camera(), board);
+  const ModelSelection s = select_model(scene.views, default_model_candidates(sized(1280, 960)));
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.problem.find("at least 4 views"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace camcalib
