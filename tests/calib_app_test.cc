@@ -1541,3 +1541,29 @@ TEST(CalibAppCompare, ErrorsExitWithTheirCodes) {
 
 }  // namespace
 }  // namespace camcalib
+
+namespace camcalib {
+namespace {
+
+// --model auto on OpenCV's sample: the table, a pinhole model, the JSON "model_selection".
+TEST(CalibAppModelAuto, ChoosesAPinholeModelForTheSampleAndWritesTheTable) {
+  TempDir tmp;
+  const std::string out = tmp.file("auto.json");
+  const RunResult run = run_app(tmp, args_with({"--corners", kData, "--model", "auto", "--output", out}, kDataArgs));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.out, HasSubstr("Model selection (5-fold cross-validation"));
+  EXPECT_THAT(run.out, HasSubstr("<- chosen"));
+  const Json j = Json::parse(read_text(out));
+  EXPECT_EQ(j["model"], "pinhole-radtan");
+  ASSERT_EQ(j["model_selection"].size(), 8u);
+  int chosen = 0;
+  for (const Json& c : j["model_selection"]) {
+    chosen += c["chosen"].get<bool>() ? 1 : 0;
+    EXPECT_TRUE(c.contains("cv_rms_px"));
+  }
+  EXPECT_EQ(chosen, 1);
+  EXPECT_EQ(run_app(tmp, args_with({"--corners", kData, "--model", "auto", "--distortion", "k1"}, kDataArgs)).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace camcalib
