@@ -616,8 +616,9 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   app.footer(calibrate_footer() +
              "Each sub-command has its own --help: calib_app calibrate --help,\n"
              "calib_app undistort --help, calib_app rig --help (a rig of cameras),\n"
-             "calib_app compare --help (compare A B [C ...]: how different calibrations of\n"
-             "one camera are, as mrcal's projection_diff).\n");
+             "calib_app rectify --help (a stereo pair's images), calib_app compare --help\n"
+             "(compare A B [C ...]: how different calibrations of one camera are, as\n"
+             "mrcal's projection_diff).\n");
   CalibrateFlags flags;
   add_calibrate_options(&app, options, &flags);
   CLI::App* calibrate_cmd = app.add_subcommand(
@@ -1345,6 +1346,7 @@ int run_compare(int argc, char** argv) {
 int run(int argc, char** argv) {
   // calib_app rig and calib_app compare have their own flags (rig_command.cc, run_compare()).
   if (argc > 1 && std::string(argv[1]) == "rig") return camcalib::app::run_rig(argc - 1, argv + 1);
+  if (argc > 1 && std::string(argv[1]) == "rectify") return camcalib::app::run_rectify(argc - 1, argv + 1);
   if (argc > 1 && std::string(argv[1]) == "compare") return run_compare(argc - 1, argv + 1);
   AppOptions options;
   UndistortAppOptions undistort_options;
