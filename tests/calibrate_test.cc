@@ -1,3 +1,4 @@
+#include <algorithm>
 // The whole calibration: exact recovery on noise-free views, the options, and every
 // failure status from a crafted input.
 #include "camcalib/calibrate.h"
@@ -273,8 +274,12 @@ TEST(CalibrateFailureTest, ViewWithTooFewPointsIsSkippedWithAWarning) {
   ASSERT_TRUE(result.ok()) << result.message;
   EXPECT_FALSE(result.views[2].used);
   EXPECT_EQ(result.num_used_views, 5);
-  ASSERT_EQ(result.warnings.size(), 1u);
+  // The skipped view's line first; then what the diagnostics say about 5 views.
+  ASSERT_GE(result.warnings.size(), 1u);
   EXPECT_NE(result.warnings[0].find("view2"), std::string::npos);
+  EXPECT_EQ(std::count_if(result.warnings.begin(), result.warnings.end(),
+                          [](const std::string& w) { return w.find("skipped") != std::string::npos; }),
+            1);
 }
 
 TEST(CalibrateFailureTest, CollinearPoints) {
