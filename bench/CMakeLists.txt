@@ -26,6 +26,19 @@ if(TARGET calib_app)
   add_dependencies(input_bench calib_app)
 endif()
 
+# model_bench: one projection with Jacobians per model, one camera and two alternating
+# (bench/README.md). Not a test.
+add_executable(model_bench model_bench.cc)
+target_link_libraries(model_bench PRIVATE camcalib::camcalib)
+target_compile_options(model_bench PRIVATE ${CAMCALIB_WARNINGS})
+
+# mc_study: standard deviations against a Monte Carlo spread, per model (bench/README.md).
+# Not a test.
+add_executable(mc_study mc_study.cc)
+target_link_libraries(mc_study PRIVATE camcalib::camcalib)
+target_include_directories(mc_study PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_options(mc_study PRIVATE ${CAMCALIB_WARNINGS})
+
 # detect_bench: the chessboard detectors on rendered images with known corners, per
 # resolution: time per image, RMS error and bias of the corners (bench/README.md).
 if(CAMCALIB_BUILD_IO)

@@ -333,6 +333,19 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   const Eigen::MatrixXd basis = detail::free_parameter_basis(
       options, info.num_params, coefficients, init.aspect_ratio, &result.estimated);
   const int k = static_cast<int>(basis.cols());
+  // Coefficients the model says are redundant together (opencv8's k1..k6), all estimated.
+  std::string redundancy;
+  if (!info.jointly_redundant.empty()) {
+    bool all_free = true;
+    for (const std::string& name : info.jointly_redundant) {
+      const int index = info.index_of(name);
+      all_free = all_free && index >= 0 && result.estimated[static_cast<size_t>(index)];
+    }
+    if (all_free) redundancy = info.jointly_redundant_note;
+  }
+  const auto with_redundancy = [&](std::string message) {
+    return redundancy.empty() ? message : message + " (" + redundancy + ")";
+  };
   detail::RefinementOutcome outcome =
       detail::refine_with_outliers(views, options, basis, needed_views, &usable, &camera, &result);
   if (!outcome.ok) return fail(std::move(result), outcome.status, outcome.problem, start);
@@ -380,10 +393,11 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   }
   if (!result.converged) {
     return fail(std::move(result), Status::kNoConvergence,
-                "the refinement did not converge in " + std::to_string(result.iterations) +
-                    " iterations (" + result.solver_message +
-                    "); allow more iterations, check the corners for gross errors, or try "
-                    "another lens model",
+                with_redundancy("the refinement did not converge in " +
+                                std::to_string(result.iterations) + " iterations (" +
+                                result.solver_message +
+                                "); allow more iterations, check the corners for gross "
+                                "errors, or try another lens model"),
                 start);
   }
 
@@ -395,6 +409,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   }
   detail::CovarianceResult cov = detail::invert_reduced(*final_system, basis);
   Eigen::MatrixXd cov_basis = basis;
+  std::optional<detail::ReducedSystem> held_system;  // the system cov is of, when held
   // A minimum on the model's first-order null value of a coefficient (ds: xi = 0, see
   // models/model.h): the projection is determined there, that coefficient is not to first
   // order, so J^T J is singular whatever the views. The covariance of the others is then
@@ -411,9 +426,8 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
     for (size_t c = 0; c < kept_columns.size(); ++c) {
       held.col(static_cast<int>(c)) = basis.col(kept_columns[c]);
     }
-    const detail::ReducedSystem held_system =
-        detail::reduced_system(camera, usable, views, held, options.num_threads);
-    const detail::CovarianceResult held_cov = detail::invert_reduced(held_system, held);
+    held_system = detail::reduced_system(camera, usable, views, held, options.num_threads);
+    const detail::CovarianceResult held_cov = detail::invert_reduced(*held_system, held);
     if (held_cov.ok) {
       cov = held_cov;
       cov_basis = held;
@@ -435,11 +449,14 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
               " is least determined)";
     }
     return fail(std::move(result), Status::kDegenerateViews,
-                what + ": the views are (nearly) parallel or too few; tilt the board in "
-                       "different directions, or estimate fewer parameters",
+                with_redundancy(what + ": the views are (nearly) parallel or too few; tilt "
+                                       "the board in different directions, or estimate "
+                                       "fewer parameters"),
                 start);
   }
-  result.camera_frame_covariance = detail::camera_frame_covariance(*final_system, cov, basis);
+  result.camera_frame_covariance = detail::camera_frame_covariance(
+      held_system && cov_basis.cols() < basis.cols() ? *held_system : *final_system, cov,
+      cov_basis);
   const int dof = 2 * result.num_points - result.num_free_parameters;
   if (dof > 0 && k > 0) {
     const double sigma2 = ssr / dof;
@@ -466,6 +483,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
                            "coefficients are not held there by data")));
   }
 
+  if (!redundancy.empty()) result.warnings.push_back(redundancy);
   // --- What looks wrong (docs/method.md, "Warnings") ---
   detail::add_diagnostics(views, final_system->S, basis, &result);
 
