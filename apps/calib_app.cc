@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -42,6 +43,8 @@
 #include "camcalib/io/detect.h"
 #include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
+#include "camcalib/compare.h"
+#include "camcalib/model_selection.h"
 #include "camcalib/io/undistort_dir.h"
 #include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
@@ -131,6 +134,7 @@ struct AppOptions {
   int image_height = 0;
   bool skew = false;
   CameraModel model = CameraModel::kPinholeRadtan;
+  bool model_auto = false;   // --model auto: chosen by cross-validation (select_model()).
   bool model_given = false;  // --model on the command line (else a guess's model counts).
   std::string distortion;  // Empty: every coefficient of the model.
   bool fix_principal_point = false;
@@ -432,7 +436,8 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
   app->add_option("--model", flags->model,
                   "Lens model: pinhole-radtan (the default; k1 k2 k3 p1 p2), opencv8 (k1..k6 "
                   "p1 p2), kb4 (fisheye, k1..k4), ds (double sphere, xi alpha), eucm (alpha "
-                  "beta); docs/method.md")
+                  "beta), or auto (chosen by cross-validation over the views: the simplest "
+                  "model not worse than the best by 5%); docs/method.md")
       ->type_name("NAME")
       ->group(model);
   app->add_option("--distortion", options->distortion,
@@ -666,7 +671,9 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   app.footer(calibrate_footer() +
              "Each sub-command has its own --help: calib_app calibrate --help,\n"
              "calib_app undistort --help, calib_app rig --help (a rig of cameras),\n"
-             "calib_app rectify --help (a stereo pair's images).\n");
+             "calib_app rectify --help (a stereo pair's images), calib_app compare --help\n"
+             "(compare A B [C ...]: how different calibrations of one camera are, as\n"
+             "mrcal's projection_diff).\n");
   CalibrateFlags flags;
   add_calibrate_options(&app, options, &flags);
   CLI::App* calibrate_cmd = app.add_subcommand(
@@ -763,7 +770,16 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   if (!flags.image_size.empty()) {
     parse_image_size(flags.image_size, &options->image_width, &options->image_height);
   }
-  if (const std::optional<CameraModel> model =
+  if (flags.model == "auto") {
+    if (!options->distortion.empty()) {
+      return usage_error("--model auto chooses the coefficients too: leave out --distortion");
+    }
+    if (!options->initial_guess.empty()) {
+      return usage_error("--model auto does not take an --initial-guess (its model would decide)");
+    }
+    options->model_auto = true;
+    options->model_given = true;
+  } else if (const std::optional<CameraModel> model =
           model_from_name(flags.model.empty() ? "pinhole-radtan" : flags.model)) {
     options->model = *model;
     options->model_given = !flags.model.empty();
@@ -1316,6 +1332,7 @@ int run_board(int argc, char** argv) {
                "--dpi per inch (its pHYs chunk says so), so that printed at 100% the squares\n"
                "are --square millimetres.",
                "calib_app board"};
+  app.formatter(std::make_shared<HelpFormatter>());
   std::string target = "chessboard", pattern_text, dictionary = "DICT_5X5_100", out;
   double square_mm = 30.0, marker_mm = 0.0, margin_squares = 1.0, dpi = 300.0;
   app.add_option("--target", target, "chessboard or charuco")
@@ -1391,12 +1408,113 @@ int run_board(int argc, char** argv) {
   return kExitSuccess;
 }
 
+// "calib_app compare A B [C ...]": how different the calibrations are where it matters
+// (compare_cameras(), as mrcal's projection_diff), A against each of the others.
+int run_compare(int argc, char** argv) {
+  CLI::App app{"Compare calibrations of one camera: the pixel difference of projecting the same "
+               "rays through A and B after fitting the rotation between their frames (at "
+               "infinity; a full transform at --distance), as mrcal's projection_diff",
+               "calib_app compare"};
+  app.formatter(std::make_shared<HelpFormatter>());
+  std::vector<std::string> files;
+  double distance = std::numeric_limits<double>::infinity();
+  std::string output, report_dir;
+  int grid = 60;
+  app.add_option("files", files, "Calibration files (camcalib JSON, OpenCV or ROS YAML), the "
+                                 "first compared with each of the others")
+      ->required()
+      ->expected(2, 1000)
+      ->type_name("FILE");
+  app.add_option("--distance", distance, "Points at this distance along the rays (the files' "
+                                         "board units) instead of at infinity")
+      ->type_name("D")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--output", output, "Write the differences as JSON (docs/formats.md)")->type_name("FILE");
+  app.add_option("--report", report_dir, "Write a PNG map of each difference into this directory")
+      ->type_name("DIR");
+  app.add_option("--grid", grid, "Grid columns over the image")->type_name("N")->check(CLI::Range(2, 1000));
+  app.footer(std::string("\nExit codes: 0 compared, 2 usage error, 3 a file cannot be read or "
+                         "written or has no image size, 4 the cameras cannot be compared (e.g. "
+                         "different image sizes).\n") + docs_help());
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    print_error(e.what());
+    std::cerr << "Run 'calib_app compare --help' for the options.\n";
+    return kExitUsage;
+  }
+  std::vector<Camera> cameras;
+  for (const std::string& file : files) {
+    const CalibrationFile read = read_calibration(file);
+    if (!read.ok()) {
+      print_error(read.error->to_string());
+      return kExitInput;
+    }
+    if (read.camera.image_width() <= 0 || read.camera.image_height() <= 0) {
+      print_error(file + ": has no image size; compare needs it (calibrate with --image-size)");
+      return kExitInput;
+    }
+    cameras.push_back(read.camera);
+  }
+  CompareOptions compare;
+  compare.distance = distance;
+  compare.grid_columns = grid;
+  std::vector<CameraDifference> differences;
+  for (std::size_t i = 1; i < cameras.size(); ++i) {
+    CameraDifference d = compare_cameras(cameras[0], cameras[i], compare);
+    if (!d.ok) {
+      print_error(files[0] + " and " + files[i] + " cannot be compared: " + d.problem);
+      return kExitCalibration;
+    }
+    differences.push_back(std::move(d));
+  }
+  if (!report_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(report_dir, ec);
+    for (std::size_t i = 0; i < differences.size(); ++i) {
+      const std::string path = report_dir + "/difference_" + std::to_string(i + 1) + ".png";
+      const IoStatus written = write_difference_map(
+          path, differences[i], cameras[0].image_width(), cameras[0].image_height(),
+          "Projection difference " + std::filesystem::path(files[0]).filename().string() + " vs " +
+              std::filesystem::path(files[i + 1]).filename().string());
+      if (!written.ok()) {
+        print_error(written.error->to_string());
+        return kExitInput;
+      }
+    }
+  }
+  if (!output.empty()) {
+    const IoStatus written = write_comparison_json(output, files, distance, differences);
+    if (!written.ok()) {
+      print_error(written.error->to_string());
+      return kExitInput;
+    }
+  }
+  std::cout << "Projection difference from " << files[0] << " ("
+            << (std::isinf(distance) ? std::string("at infinity, rotation fitted")
+                                     : format("at distance %g, transform fitted", distance))
+            << " within " << format("%.0f", std::min(cameras[0].image_width(), cameras[0].image_height()) / 6.0)
+            << " px of the centre):\n";
+  for (std::size_t i = 0; i < differences.size(); ++i) {
+    const CameraDifference& d = differences[i];
+    std::cout << "  " << files[i + 1] << ": median " << format("%.3g", d.median_px) << " px, 95% "
+              << format("%.3g", d.p95_px) << " px, max " << format("%.3g", d.max_px)
+              << " px; rotation " << format("%.3g", Eigen::AngleAxisd(d.R_b_a).angle() * 180.0 / M_PI)
+              << " deg\n";
+  }
+  if (!output.empty()) std::cout << "Wrote " << output << "\n";
+  if (!report_dir.empty()) std::cout << "Wrote the maps into " << report_dir << "\n";
+  return kExitSuccess;
+}
+
 int run(int argc, char** argv) {
-  // calib_app rig has its own flags and file (rig_command.cc).
+  // calib_app rig and calib_app compare have their own flags (rig_command.cc, run_compare()).
   if (argc > 1 && std::string(argv[1]) == "rig") return camcalib::app::run_rig(argc - 1, argv + 1);
   if (argc > 1 && std::string(argv[1]) == "rectify") return camcalib::app::run_rectify(argc - 1, argv + 1);
   // calib_app board: a target to print (run_board above).
   if (argc > 1 && std::string(argv[1]) == "board") return run_board(argc - 1, argv + 1);
+  if (argc > 1 && std::string(argv[1]) == "compare") return run_compare(argc - 1, argv + 1);
   AppOptions options;
   UndistortAppOptions undistort_options;
   bool undistort = false;
@@ -1499,6 +1617,39 @@ int run(int argc, char** argv) {
     return kExitUsage;
   }
 
+  // --model auto: every candidate scored by cross-validation, the chosen one calibrated.
+  std::vector<ModelCandidate> model_selection;
+  if (options.model_auto) {
+    const ModelSelection selection =
+        select_model(input.views, default_model_candidates(calibration));
+    if (!selection.ok) {
+      print_error("--model auto: " + selection.problem);
+      return kExitCalibration;
+    }
+    if (!options.quiet) {
+      std::cout << "Model selection (" << selection.folds
+                << "-fold cross-validation over the views: RMS per point of held-out views, "
+                   "their poses refitted):\n";
+      for (std::size_t i = 0; i < selection.candidates.size(); ++i) {
+        const ModelCandidate& c = selection.candidates[i];
+        std::cout << "  " << c.name << std::string(c.name.size() < 34 ? 34 - c.name.size() : 1, ' ');
+        if (c.ok) {
+          std::cout << format("cv %8.4f px", c.cv_rms_px) << format("   fit %8.4f px", c.rms_px);
+        } else {
+          std::cout << "failed: " << c.problem;
+        }
+        if (static_cast<int>(i) == selection.chosen) std::cout << "   <- chosen";
+        std::cout << "\n";
+      }
+      std::cout << "\n";
+    }
+    calibration = selection.candidates[static_cast<std::size_t>(selection.chosen)].options;
+    model_selection = selection.candidates;
+    for (std::size_t i = 0; i < model_selection.size(); ++i) {
+      model_selection[i].options.initial_guess.reset();
+    }
+  }
+
   const CalibrationResult result = calibrate(input.views, calibration);
   if (!options.quiet) {
     for (const std::string& w : result.warnings) std::cerr << kProgram << ": warning: " << w << "\n";
@@ -1519,6 +1670,7 @@ int run(int argc, char** argv) {
     if (options.square_given) board.square = options.square;
     file_options.board = board;
     file_options.calibration = calibration;
+    file_options.model_selection = model_selection;
     std::vector<std::string> warnings;
     const IoStatus written =
         write_result(options.output, *options.format, result, file_options, &warnings);

@@ -12,6 +12,8 @@ add_library(camcalib
   distortion_init.cc
   calibrate.cc
   uncertainty.cc
+  compare.cc
+  model_selection.cc
   rig.cc
   models/double_sphere.cc
   models/eucm.cc

@@ -79,6 +79,17 @@ void copy_data(const std::string& dir) {
 
 double number(const Json& j) { return j.get<double>(); }
 
+// stderr without calibrate()'s "calib_app: warning: ..." lines (docs/method.md, "Warnings"),
+// which the sample's calibration has (uncovered borders, outliers).
+std::string without_warnings(const std::string& err) {
+  std::istringstream in(err);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    if (line.rfind("calib_app: warning: ", 0) != 0) out += line + "\n";
+  }
+  return out;
+}
+
 // Every number the JSON holds about the camera and the views equals the library's.
 void expect_json_equals_result(const Json& j, const CalibrationResult& r) {
   const Intrinsics K = r.camera.intrinsics();
@@ -460,7 +471,7 @@ TEST(CalibApp, UnwritableOutputExitsThree) {
   const std::string out = tmp.file("no/such/dir/c.json");
   const RunResult run = run_app(tmp, args_with({"--corners", kData, "--output", out}, kDataArgs));
   EXPECT_EQ(run.exit_code, 3);
-  EXPECT_THAT(run.err, StartsWith("calib_app: error: " + out + ": "));
+  EXPECT_THAT(without_warnings(run.err), StartsWith("calib_app: error: " + out + ": "));
 }
 
 TEST(CalibApp, HelpAndVersionExitZero) {
@@ -569,11 +580,11 @@ TEST(CalibApp, WithoutOutputANoteSaysNothingWasSaved) {
   const std::string note = "calib_app: note: no --output given, so the calibration was not written to a file\n";
   const RunResult run = run_app(tmp, args_with({"--corners", kData}, kDataArgs));
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_EQ(run.err, note);
+  EXPECT_EQ(without_warnings(run.err), note);
   EXPECT_THAT(run.out, HasSubstr("RMS reprojection error"));
   const RunResult with_output = run_app(tmp, args_with({"--corners", kData, "--output", tmp.file("c.json")}, kDataArgs));
   ASSERT_EQ(with_output.exit_code, 0) << with_output.err;
-  EXPECT_EQ(with_output.err, "");
+  EXPECT_EQ(without_warnings(with_output.err), "");
   const RunResult quiet = run_app(tmp, args_with({"--corners", kData, "--quiet"}, kDataArgs));
   ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
   EXPECT_EQ(quiet.err, "");
@@ -1568,6 +1579,95 @@ TEST(CalibAppUndistort, CameraFileThatCannotBeWrittenExitsThree) {
   for (const auto& entry : fs::directory_iterator(out)) {
     EXPECT_NE(entry.path().filename().string()[0], '.') << entry.path();
   }
+}
+
+}  // namespace
+}  // namespace camcalib
+
+namespace camcalib {
+namespace {
+
+// calib_app compare: a calibration against itself is 0 everywhere; the JSON and the map;
+// every error path with its exit code.
+TEST(CalibAppCompare, AgainstItselfIsZeroWithJsonAndMap) {
+  TempDir tmp;
+  const std::string a = tmp.file("a.json");
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", a, "--quiet"}, kDataArgs)).exit_code, 0);
+  const std::string out = tmp.file("diff.json");
+  const std::string report = tmp.file("maps");
+  const RunResult run = run_app(tmp, {"compare", a, a, "--output", out, "--report", report});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.out, HasSubstr("median 0 px"));
+  const Json j = Json::parse(read_text(out));
+  EXPECT_LT(number(j["median_px"]), 1e-9);
+  EXPECT_LT(number(j["max_px"]), 1e-9);
+  ASSERT_EQ(j["comparisons"].size(), 1u);
+  EXPECT_EQ(j["comparisons"][0]["columns"].get<int>(), 60);
+  EXPECT_EQ(j["comparisons"][0]["rows"].get<int>(), 45);
+  EXPECT_EQ(j["comparisons"][0]["values_px"].size(), 60u * 45u);
+  EXPECT_TRUE(j["distance"].is_null());
+  EXPECT_TRUE(is_png_file(report + "/difference_1.png"));
+
+  // At a finite distance, and against a second, different calibration.
+  const std::string b = tmp.file("b.json");
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", b, "--quiet", "--distortion",
+                                    "k1,k2"}, kDataArgs)).exit_code, 0);
+  const RunResult two = run_app(tmp, {"compare", a, a, b, "--distance", "500", "--output", out});
+  ASSERT_EQ(two.exit_code, 0) << two.err;
+  const Json k = Json::parse(read_text(out));
+  ASSERT_EQ(k["comparisons"].size(), 2u);
+  EXPECT_EQ(number(k["distance"]), 500.0);
+  EXPECT_GT(number(k["comparisons"][1]["max_px"]), 0.01);
+}
+
+TEST(CalibAppCompare, ErrorsExitWithTheirCodes) {
+  TempDir tmp;
+  const std::string a = tmp.file("a.json");
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", a, "--quiet"}, kDataArgs)).exit_code, 0);
+  EXPECT_EQ(run_app(tmp, {"compare", a}).exit_code, 2);  // one file
+  EXPECT_EQ(run_app(tmp, {"compare", a, a, "--distance", "-1"}).exit_code, 2);
+  const RunResult missing = run_app(tmp, {"compare", a, tmp.file("none.json")});
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_THAT(missing.err, HasSubstr("calib_app: error: " + tmp.file("none.json")));
+  // Another image size: the cameras cannot be compared.
+  const std::string small = tmp.file("small.json");
+  ASSERT_EQ(run_app(tmp, {"--corners", kData, "--square", "25", "--image-size", "800x600",
+                          "--output", small, "--quiet"}).exit_code, 0);
+  const RunResult sizes = run_app(tmp, {"compare", a, small});
+  EXPECT_EQ(sizes.exit_code, 4);
+  EXPECT_THAT(sizes.err, HasSubstr("image sizes differ"));
+  // No image size.
+  const std::string unsized = tmp.file("unsized.json");
+  ASSERT_EQ(run_app(tmp, {"--corners", kData, "--square", "25", "--output", unsized, "--quiet"}).exit_code, 0);
+  const RunResult none = run_app(tmp, {"compare", unsized, a});
+  EXPECT_EQ(none.exit_code, 3);
+  EXPECT_THAT(none.err, HasSubstr("has no image size"));
+}
+
+}  // namespace
+}  // namespace camcalib
+
+namespace camcalib {
+namespace {
+
+// --model auto on OpenCV's sample: the table, a pinhole model, the JSON "model_selection".
+TEST(CalibAppModelAuto, ChoosesAPinholeModelForTheSampleAndWritesTheTable) {
+  TempDir tmp;
+  const std::string out = tmp.file("auto.json");
+  const RunResult run = run_app(tmp, args_with({"--corners", kData, "--model", "auto", "--output", out}, kDataArgs));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.out, HasSubstr("Model selection (5-fold cross-validation"));
+  EXPECT_THAT(run.out, HasSubstr("<- chosen"));
+  const Json j = Json::parse(read_text(out));
+  EXPECT_EQ(j["model"], "pinhole-radtan");
+  ASSERT_EQ(j["model_selection"].size(), 8u);
+  int chosen = 0;
+  for (const Json& c : j["model_selection"]) {
+    chosen += c["chosen"].get<bool>() ? 1 : 0;
+    EXPECT_TRUE(c.contains("cv_rms_px"));
+  }
+  EXPECT_EQ(chosen, 1);
+  EXPECT_EQ(run_app(tmp, args_with({"--corners", kData, "--model", "auto", "--distortion", "k1"}, kDataArgs)).exit_code, 2);
 }
 
 }  // namespace

@@ -24,6 +24,8 @@
 #include <vector>
 
 #include "camcalib/calibrate.h"
+#include "camcalib/compare.h"
+#include "camcalib/model_selection.h"
 #include "camcalib/camera.h"
 #include "camcalib/io/io_error.h"
 
@@ -74,6 +76,8 @@ struct ResultFileOptions {
   /// `options`, a comment in ROS and Kalibr files). Nothing: only what the result tells
   /// (the model and the estimated coefficients).
   std::optional<CalibrationOptions> calibration;
+  /// --model auto's candidates and scores (JSON "model_selection"); empty: not written.
+  std::vector<ModelCandidate> model_selection;
 };
 
 /// camcalib JSON. Image size `null` when the result's camera has none.
@@ -136,5 +140,13 @@ struct CalibrationFile {
 /// 14 values: pinhole-radtan, or opencv8 when k4..k6 are not all zero; thin-prism and
 /// tilt coefficients must be zero). Errors name the key, with its line for JSON.
 CalibrationFile read_calibration(const std::string& path);
+
+/// The JSON of `calib_app compare` (docs/formats.md): the reference file, the distance
+/// (null: infinity) and one entry per other file with "median_px", "p95_px", "max_px", the
+/// fitted "rotation_rvec" (A to B, radians) and "translation", and the grid of differences;
+/// the first comparison's median_px, p95_px and max_px also at the top level. Written
+/// atomically.
+IoStatus write_comparison_json(const std::string& path, const std::vector<std::string>& files,
+                               double distance, const std::vector<CameraDifference>& differences);
 
 }  // namespace camcalib
