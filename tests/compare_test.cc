@@ -80,8 +80,10 @@ TEST(CompareCameras, SameAsMrcalProjectionDiff) {
     spec["models"] = {mrcal_model(a), mrcal_model(b)};
     spec["gridn_width"] = 60;
     spec["distance"] = std::isinf(distance) ? nlohmann::json(nullptr) : nlohmann::json(distance);
-    const std::string in = ::testing::TempDir() + "/mrcal_diff_in.json";
-    const std::string out = ::testing::TempDir() + "/mrcal_diff_out.json";
+    // Files of this test's own: ctest runs the tests in parallel.
+    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    const std::string in = ::testing::TempDir() + "/mrcal_diff_in_" + test + ".json";
+    const std::string out = ::testing::TempDir() + "/mrcal_diff_out_" + test + ".json";
     std::ofstream(in) << spec.dump();
     const std::string command = std::string(kPython) + " " CAMCALIB_SOURCE_DIR
                                 "/tests/mrcal/mrcal_projection_diff.py " + in + " " + out;

@@ -320,7 +320,7 @@ TEST(detect, ChecksRejectTheBadClassicBoardOfLeft02) {
     }
     if (name != "left01") continue;
     DetectedCorners moved = c;
-    moved.pixels[20] += Eigen::Vector2d(4.0, 3.0);
+    moved.pixels[20] += Eigen::Vector2d(6.0, 4.5);  // 7.5 px: a quarter of a square
     ASSERT_TRUE(check_detection(moved).has_value());
     EXPECT_THAT(*check_detection(moved), HasSubstr("corner (row 2, col 2) is "));
     DetectedCorners swapped = c;

@@ -83,9 +83,11 @@ std::vector<Eigen::Matrix2d> mrcal_covariances(const CalibrationResult& result,
     query["distance"] = std::isinf(q.distance) ? nlohmann::json(nullptr) : nlohmann::json(q.distance);
     spec["queries"].push_back(query);
   }
+  // One pair of files per test: ctest runs the tests of this file in parallel.
   const std::string dir = ::testing::TempDir();
-  const std::string in = dir + "/mrcal_uncertainty_in.json";
-  const std::string out = dir + "/mrcal_uncertainty_out.json";
+  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const std::string in = dir + "/mrcal_uncertainty_in_" + test + ".json";
+  const std::string out = dir + "/mrcal_uncertainty_out_" + test + ".json";
   std::ofstream(in) << spec.dump();
   const std::string command = std::string(kPython) + " " CAMCALIB_SOURCE_DIR
                               "/tests/mrcal/mrcal_uncertainty.py " + in + " " + out;

@@ -19,12 +19,13 @@ namespace {
 constexpr double kMaxInitAngleCos = 0.2588;  // cos 75 degrees
 
 // The focal-length search: kCoarseCandidates from kMinFocal to kMaxFocal times the image
-// radius in geometric steps (28% apart), then kFineCandidates between the best one's
-// neighbours (6% apart, finer than the 8% of the single 48-step scan this replaced, at
-// half its cost), each scored on at most kScoredViews views.
+// radius in geometric steps (8% apart), then kFineCandidates between the best one's
+// neighbours (1% apart), each scored on at most kScoredViews views. A coarser scan (16
+// steps, 28% apart) started eucm at 190 degrees in the basin of another minimum
+// (render_calibration_test, StartFromTruthTest eucm_190).
 constexpr double kMinFocal = 0.12;
 constexpr double kMaxFocal = 5.0;
-constexpr int kCoarseCandidates = 16;
+constexpr int kCoarseCandidates = 48;
 constexpr int kFineCandidates = 7;
 constexpr size_t kScoredViews = 40;
 

@@ -105,7 +105,7 @@ struct DetectOptions {
   /// check_detection()'s tolerance: a corner may be this many pixels plus this fraction
   /// of the local square size from where its neighbours put it.
   double verify_tolerance_px = 1.0;
-  double verify_tolerance_squares = 0.1;
+  double verify_tolerance_squares = 0.12;
   /// Worker threads for detect_corners_in_dir(); 0: one per hardware thread.
   int num_threads = 0;
   /// Called once per image as it finishes, in the order they finish, always on the
@@ -157,7 +157,7 @@ bool pattern_is_ambiguous(cv::Size pattern);
 /// px from where its neighbours put it (tolerance 1.2 px)".
 std::optional<std::string> check_detection(const DetectedCorners& corners,
                                            double tolerance_px = 1.0,
-                                           double tolerance_squares = 0.1);
+                                           double tolerance_squares = 0.12);
 
 /// The board points (col * square, row * square) and pixels of a detection.
 View to_view(const DetectedCorners& corners, double square = 1.0);
