@@ -50,6 +50,9 @@ bool score_view(const View& view, const Camera& trained, const CalibrationOption
   options.fix_principal_point = true;
   options.estimate_skew = false;
   options.coefficients = std::vector<std::string>{};
+  // Every point of the held-out view counts: with outlier rejection a model that misfits
+  // the periphery would have exactly those corners rejected, and look better than it is.
+  options.reject_outliers = false;
   const CalibrationResult r = calibrate({view}, options);
   if (!r.ok()) return false;
   *ssr += r.rms_px * r.rms_px * r.num_points;
@@ -116,11 +119,24 @@ ModelSelection select_model(const std::vector<View>& views, std::vector<ModelCan
     selection.problem = "no candidate model could be calibrated and cross-validated";
     return selection;
   }
+  size_t num_points = 0;
+  for (const View& view : views) num_points += view.image_points.size();
+  const double noise = 1.0 / std::sqrt(2.0 * static_cast<double>(std::max<size_t>(num_points, 1)));
   for (size_t i = 0; i < selection.candidates.size(); ++i) {
     const ModelCandidate& c = selection.candidates[i];
     if (!c.ok || c.cv_rms_px > best * (1.0 + tolerance)) continue;
-    if (selection.chosen < 0 ||
-        c.num_coefficients < selection.candidates[static_cast<size_t>(selection.chosen)].num_coefficients) {
+    // The fewest coefficients; between equally many, the significantly lower
+    // cross-validation score: lower by more than the relative standard error of an RMS
+    // over the held-out points, 1 / sqrt(2 N). A smaller difference is noise, and the
+    // order of the list (the pinhole family first) decides.
+    if (selection.chosen < 0) {
+      selection.chosen = static_cast<int>(i);
+      continue;
+    }
+    const ModelCandidate& chosen = selection.candidates[static_cast<size_t>(selection.chosen)];
+    if (c.num_coefficients < chosen.num_coefficients ||
+        (c.num_coefficients == chosen.num_coefficients &&
+         c.cv_rms_px < chosen.cv_rms_px * (1.0 - noise))) {
       selection.chosen = static_cast<int>(i);
     }
   }

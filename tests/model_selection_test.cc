@@ -2,6 +2,7 @@
 // wide-angle model for a fisheye, on synthetic sets with truth and on OpenCV's sample.
 #include "camcalib/model_selection.h"
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -71,6 +72,54 @@ TEST(ModelSelection, OpenCvSampleGetsAPinholeModel) {
   print_table(s);
   ASSERT_TRUE(s.ok) << s.problem;
   EXPECT_EQ(s.candidates[s.chosen].options.model, CameraModel::kPinholeRadtan);
+}
+
+// The held-out views are scored over all their points: a gross outlier in one view counts
+// (with outlier rejection it would be rejected and the score would be the noise alone).
+TEST(ModelSelection, HeldOutViewsAreScoredOverAllPoints) {
+  testing::SyntheticOptions board;
+  board.num_views = 10;
+  board.noise_px = 0.3;
+  board.distance = 1.5;
+  auto scene = testing::make_scene(testing::default_synthetic_camera(), board);
+  scene.views[3].image_points[5] += Eigen::Vector2d(60.0, 0.0);
+  std::vector<ModelCandidate> candidates = default_model_candidates(sized(1280, 960));
+  candidates.resize(2);
+  const ModelSelection s = select_model(scene.views, candidates);
+  print_table(s);
+  ASSERT_TRUE(s.ok) << s.problem;
+  int points = 0;
+  for (const View& v : scene.views) points += static_cast<int>(v.image_points.size());
+  // The outlier alone adds about 60 / sqrt(points) to the RMS (less what the refit pose
+  // absorbs): half that is still twice the noise.
+  const double floor = 0.5 * 60.0 / std::sqrt(static_cast<double>(points));
+  for (const ModelCandidate& c : s.candidates) {
+    ASSERT_TRUE(c.ok) << c.name << ": " << c.problem;
+    EXPECT_GT(c.cv_rms_px, floor) << c.name;
+  }
+}
+
+// Between candidates with equally many coefficients, the lower score wins, not the first
+// of the list.
+TEST(ModelSelection, TiesOnCoefficientsGoToTheLowerScore) {
+  testing::SyntheticOptions board;
+  board.num_views = 10;
+  board.noise_px = 0.3;
+  board.distance = 1.5;
+  const auto scene = testing::make_scene(testing::default_synthetic_camera(), board);
+  std::vector<ModelCandidate> candidates = default_model_candidates(sized(1280, 960));
+  candidates.resize(1);  // pinhole-radtan k1
+  ModelCandidate p1 = candidates[0];
+  p1.options.coefficients = std::vector<std::string>{"p1"};
+  p1.name = "pinhole-radtan p1";
+  candidates.insert(candidates.begin(), p1);  // the worse one first
+  // A tolerance so loose that both are "not significantly worse than the best".
+  const ModelSelection s = select_model(scene.views, candidates, 5, 1e6);
+  print_table(s);
+  ASSERT_TRUE(s.ok) << s.problem;
+  ASSERT_TRUE(s.candidates[0].ok && s.candidates[1].ok);
+  ASSERT_GT(s.candidates[0].cv_rms_px, s.candidates[1].cv_rms_px);
+  EXPECT_EQ(s.chosen, 1);
 }
 
 TEST(ModelSelection, TooFewViewsSaySo) {

@@ -19,7 +19,8 @@ struct ModelCandidate {
   int num_coefficients = 0;     ///< The model's estimated coefficients (simplicity order).
   bool ok = false;              ///< Every fold calibrated and scored.
   std::string problem;          ///< Why not ok.
-  /// RMS per point of the held-out views, each refitted with its pose only, over all folds.
+  /// RMS per point of the held-out views (all points: no outlier rejection), each refitted
+  /// with its pose only, over all folds.
   double cv_rms_px = 0.0;
   double rms_px = 0.0;          ///< Of the fit on all views.
 };
@@ -39,7 +40,10 @@ std::vector<ModelCandidate> default_model_candidates(const CalibrationOptions& b
 /// Scores each candidate by `folds`-fold cross-validation over the views (view i in fold
 /// i mod folds; at least 2 folds and 2 views per fold's training set) and picks the
 /// candidate with the fewest coefficients whose cv_rms_px is within `tolerance` (relative)
-/// of the best. Not ok when no candidate could be scored.
+/// of the best (between equally many coefficients, the lower cv_rms_px when lower by more
+/// than 1 / sqrt(2 x points), the noise of an RMS; else the first in the list). The held-out views
+/// are scored over all their points, without outlier rejection. Not ok when no candidate
+/// could be scored.
 ModelSelection select_model(const std::vector<View>& views, std::vector<ModelCandidate> candidates,
                             int folds = 5, double tolerance = 0.05);
 
