@@ -1166,6 +1166,9 @@ void print_summary(const AppOptions& options, const InputViews& input,
         << format("%.3g", result.pixel_noise_px) << " px): " << format("%.3g", uncertainty.centre_px)
         << " px at the image centre, median " << format("%.3g", uncertainty.median_px)
         << " px, max " << format("%.3g", uncertainty.max_px) << " px over the image\n";
+  } else if (result.ok()) {
+    out << "Projection uncertainty: unavailable (no estimate of the pixel noise: "
+           "2 x points <= free parameters)\n";
   }
 
   // Views whose RMS stands out from the median are worth a look (a bad detection, a

@@ -15,8 +15,11 @@ ProjectionUncertainty projection_uncertainty(const CalibrationResult& result,
   const Camera& camera = result.camera;
   const int n = camera.num_params();
   const Eigen::MatrixXd& C = result.camera_frame_covariance;
+  // Without redundancy (2 x points <= free parameters) there is no estimate of the pixel
+  // noise (pixel_noise_px = 0): the uncertainty is unknown, not 0.
+  const double sigma = result.pixel_noise_px;
   if (!result.ok() || C.rows() != n + 6 || C.cols() != n + 6 || !pixel.allFinite() ||
-      !(distance > 0.0)) {
+      !(distance > 0.0) || !(sigma > 0.0) || !std::isfinite(sigma)) {
     return out;
   }
   Eigen::Vector3d bearing;
@@ -36,7 +39,7 @@ ProjectionUncertainty projection_uncertainty(const CalibrationResult& result,
   J.block<2, 3>(0, n) = at_infinity ? Eigen::Matrix<double, 2, 3>::Zero()
                                     : Eigen::Matrix<double, 2, 3>(J_point);
   J.block<2, 3>(0, n + 3) = -J_point * skew(p_cam);
-  const double sigma2 = result.pixel_noise_px * result.pixel_noise_px;
+  const double sigma2 = sigma * sigma;
   out.covariance = sigma2 * J * C * J.transpose();
   out.covariance = 0.5 * (out.covariance + out.covariance.transpose()).eval();
   if (!out.covariance.allFinite()) return ProjectionUncertainty{};
@@ -71,7 +74,12 @@ UncertaintyGrid projection_uncertainty_grid(const CalibrationResult& result, dou
   const ProjectionUncertainty centre = projection_uncertainty(
       result, Eigen::Vector2d(0.5 * (width - 1), 0.5 * (height - 1)), distance);
   if (centre.ok) grid.centre_px = centre.worst_sigma_px;
-  if (!valid.empty()) {
+  // Not one pixel has an uncertainty (e.g. no estimate of the pixel noise): no grid, so
+  // that the JSON file says null rather than a grid of nulls.
+  if (valid.empty()) {
+    grid.values_px.clear();
+    grid.columns = grid.rows = 0;
+  } else {
     grid.max_px = *std::max_element(valid.begin(), valid.end());
     const size_t mid = valid.size() / 2;
     std::nth_element(valid.begin(), valid.begin() + static_cast<std::ptrdiff_t>(mid), valid.end());

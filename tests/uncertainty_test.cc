@@ -320,5 +320,30 @@ TEST(ProjectionUncertainty, NotOkWithoutAnAnswer) {
   EXPECT_TRUE(projection_uncertainty_grid(result).values_px.empty());
 }
 
+// Without redundancy (2 x points <= free parameters) calibrate() leaves pixel_noise_px at 0:
+// the uncertainty is then unknown, not a valid 0 px.
+TEST(ProjectionUncertainty, NotOkWithoutAnEstimateOfThePixelNoise) {
+  SyntheticOptions board;
+  board.num_views = 6;
+  board.noise_px = 0.3;
+  const Camera truth = testing::default_synthetic_camera();
+  const SyntheticScene scene = make_scene(truth, board);
+  CalibrationOptions options;
+  options.image_width = truth.image_width();
+  options.image_height = truth.image_height();
+  CalibrationResult result = calibrate(scene.views, options);
+  ASSERT_TRUE(result.ok());
+  ASSERT_TRUE(projection_uncertainty(result, {600.0, 400.0}).ok);
+  ASSERT_FALSE(projection_uncertainty_grid(result).values_px.empty());
+  for (const double sigma : {0.0, -1.0, std::nan(""), kInfinity}) {
+    result.pixel_noise_px = sigma;
+    EXPECT_FALSE(projection_uncertainty(result, {600.0, 400.0}).ok) << sigma;
+    EXPECT_FALSE(projection_uncertainty(result, {600.0, 400.0}, 2.0).ok) << sigma;
+    const UncertaintyGrid grid = projection_uncertainty_grid(result);
+    EXPECT_TRUE(grid.values_px.empty()) << sigma;
+    EXPECT_LT(grid.centre_px, 0.0) << sigma;
+  }
+}
+
 }  // namespace
 }  // namespace camcalib

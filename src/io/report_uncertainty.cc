@@ -148,6 +148,8 @@ cv::Mat draw_uncertainty_map(const CalibrationResult& result, cv::Size image_siz
       if (u.ok) coarse_valid.at<unsigned char>(i, j) = 255;
     }
   }
+  // No pixel with an uncertainty (no estimate of the pixel noise): no picture.
+  if (cv::countNonZero(coarse_valid) == 0) return {};
   return draw_heat_map(coarse, coarse_valid, image_size,
                        "Projection uncertainty at infinity: worst-direction 1-sigma",
                        "pixel noise " + fmt("%.3g", result.pixel_noise_px) +
