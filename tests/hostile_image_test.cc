@@ -318,5 +318,32 @@ TEST(HostileImages, SixteenBitGreyAndAlphaImagesCalibrateAsUsual) {
   EXPECT_EQ(calibrate(alpha), reference);
 }
 
+// Bytes between two markers ("N extraneous bytes before marker", a libjpeg warning that
+// cameras' and editors' files often raise) do not touch the pixels: such a JPEG decodes
+// to the same image and the same calibration, without a warning.
+TEST(HostileImages, AJpegWithExtraneousBytesBeforeAMarkerDecodes) {
+  TempDir tmp;
+  const std::string good = good_images(tmp, "good");
+  const std::string padded = tmp.subdir("padded");
+  for (const char* image : {"left01.jpg", "left03.jpg", "left04.jpg", "left05.jpg"}) {
+    std::string jpg = bytes_of(kImages + "/" + image);
+    const size_t dqt = jpg.find("\xFF\xDB", 2);  // The first quantisation table's marker.
+    ASSERT_NE(dqt, std::string::npos) << image;
+    jpg.insert(dqt, std::string("\x00\x01\x02\x03", 4));
+    write_bytes(padded + "/" + image, jpg);
+    const cv::Mat decoded = cv::imread(padded + "/" + image, cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(decoded.empty()) << image;  // OpenCV reads it too (with the warning on stderr).
+  }
+  const auto calibrate = [&](const std::string& dir) {
+    const RunResult run = run_app(tmp, {"--images", dir, "--output", dir + ".json"});
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_THAT(run.out, HasSubstr("in 4 of 4 images"));
+    EXPECT_THAT(run.err, Not(HasSubstr("JPEG"))) << run.err;
+    const Json j = Json::parse(read_text(dir + ".json"));
+    return Json{j["intrinsics"], j["distortion"], j["rms_px"], j["points"]};
+  };
+  EXPECT_EQ(calibrate(padded), calibrate(good));
+}
+
 }  // namespace
 }  // namespace camcalib

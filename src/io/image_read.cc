@@ -15,6 +15,7 @@
 #include "image_codecs.h"
 
 #include <jpeglib.h>
+#include <jerror.h>  // The JWRN_* message codes.
 #include <png.h>
 #include <opencv2/imgcodecs.hpp>  // The IMREAD_* flags; the functions via image_codecs.h.
 
@@ -23,7 +24,9 @@ namespace {
 
 // libjpeg's error manager, made to record instead of print: the default one writes
 // "Corrupt JPEG data: ..." to stderr and carries on with grey blocks; OpenCV's decoder
-// keeps that default. Any warning (a damaged scan) fails the decode here.
+// keeps that default. A warning that data are missing or corrupt (a damaged or truncated
+// scan: bad Huffman code, premature end, resync) fails the decode here; the harmless ones
+// (jpeg_warning_is_harmless) are ignored.
 struct JpegErrors {
   jpeg_error_mgr manager;
   std::jmp_buf jump;
@@ -37,9 +40,18 @@ void jpeg_error_exit(j_common_ptr info) {
   std::longjmp(errors->jump, 1);
 }
 
+// Warnings that say nothing about the pixels: bytes between markers that libjpeg skips
+// ("N extraneous bytes before marker", common in files from cameras and editors) and an
+// unknown JFIF revision. Every other warning (jerror.h's JWRN_*: corrupt data, premature
+// end of the data or the file, a marker where data were expected) means missing pixels.
+bool jpeg_warning_is_harmless(int code) {
+  return code == JWRN_EXTRANEOUS_DATA || code == JWRN_JFIF_MAJOR;
+}
+
 void jpeg_emit_message(j_common_ptr info, int level) {
   JpegErrors* errors = reinterpret_cast<JpegErrors*>(info->err);
-  if (level < 0 && !errors->warned) {  // A warning; levels >= 0 are traces.
+  // A warning; levels >= 0 are traces.
+  if (level < 0 && !errors->warned && !jpeg_warning_is_harmless(info->err->msg_code)) {
     (*info->err->format_message)(info, errors->message);
     errors->warned = true;
   }
@@ -119,7 +131,9 @@ std::optional<ImageHeader> jpeg_header(const unsigned char* d, std::size_t n, st
   std::size_t i = 2;
   std::optional<ImageHeader> header;
   while (i + 4 <= n) {
-    if (d[i] != 0xFF) return fail(error, "the JPEG file is damaged (no marker where one belongs)");
+    // Bytes before a marker are skipped, as libjpeg does (its warning "N extraneous bytes
+    // before marker", harmless: jpeg_warning_is_harmless).
+    while (i < n && d[i] != 0xFF) ++i;
     while (i < n && d[i] == 0xFF) ++i;  // Fill bytes.
     if (i >= n) break;
     const unsigned marker = d[i++];
