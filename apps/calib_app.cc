@@ -1404,8 +1404,20 @@ int run_board(int argc, char** argv) {
     print_error(status.error->to_string());
     return kExitInput;
   }
-  std::cout << "Wrote " << out << ": " << what << ", squares of " << format("%g", square_mm)
-            << " mm (" << px << " px at " << format("%g", dpi) << " dpi), " << picture.cols << " x "
+  // The squares are a whole number of pixels: the printed square is px / dpi inches, not
+  // quite --square (30 mm at 300 dpi: 354 px = 29.972 mm). That is the size to calibrate with.
+  const double printed_mm = px / dpi * 25.4;
+  const std::string printed = format("%.6g", printed_mm);
+  std::string asked;
+  if (std::abs(printed_mm - square_mm) > 1e-9 * square_mm) {
+    asked = "; " + format("%g", square_mm) + " mm asked for: calibrate with --square " + printed;
+    if (target == "charuco") {
+      asked += " --marker " + format("%.6g", marker_mm * printed_mm / square_mm);
+    }
+    asked += ", or measure the print";
+  }
+  std::cout << "Wrote " << out << ": " << what << ", squares of " << printed << " mm (" << px
+            << " px at " << format("%g", dpi) << " dpi" << asked << "), " << picture.cols << " x "
             << picture.rows << " px = " << format("%.1f", picture.cols / dpi * 25.4) << " x "
             << format("%.1f", picture.rows / dpi * 25.4) << " mm; print at 100% (no scaling)\n";
   return kExitSuccess;

@@ -270,8 +270,11 @@ TEST(charuco, CalibAppBoardWritesPrintablePictures) {
        "--dictionary", "DICT_5X5_100", "--dpi", "150", "--out", charuco},
       tmp.path().string());
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  // 28 mm at 150 dpi: 165 px per square; 13 x 10 squares with the margins.
-  EXPECT_THAT(run.out, HasSubstr("squares of 28 mm (165 px at 150 dpi), 2145 x 1650 px"));
+  // 28 mm at 150 dpi: 165 px per square = 27.94 mm, the size printed; 13 x 10 squares with
+  // the margins.
+  EXPECT_THAT(run.out, HasSubstr("squares of 27.94 mm (165 px at 150 dpi; 28 mm asked for: "
+                                 "calibrate with --square 27.94 --marker 20.955, or measure the "
+                                 "print), 2145 x 1650 px"));
   const std::string bytes = testing::read_text(charuco);
   const std::size_t phys = bytes.find("pHYs");
   ASSERT_NE(phys, std::string::npos);
@@ -290,8 +293,17 @@ TEST(charuco, CalibAppBoardWritesPrintablePictures) {
   run = testing::run_program(CALIB_APP_PATH, {"board", "--pattern", "9x6", "--out", chess},
                              tmp.path().string());
   ASSERT_EQ(run.exit_code, 0) << run.err;
+  // The default 30 mm at 300 dpi: 354 px = 29.972 mm.
+  EXPECT_THAT(run.out, HasSubstr("squares of 29.972 mm (354 px at 300 dpi; 30 mm asked for: "
+                                 "calibrate with --square 29.972, or measure the print)"));
   DetectedCorners board;
   ASSERT_TRUE(detect_chessboard(cv::imread(chess, cv::IMREAD_GRAYSCALE), cv::Size(9, 6), &board));
+  // A size that is a whole number of pixels is printed as asked.
+  run = testing::run_program(CALIB_APP_PATH,
+                             {"board", "--pattern", "9x6", "--square", "25.4", "--out", chess},
+                             tmp.path().string());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.out, HasSubstr("squares of 25.4 mm (300 px at 300 dpi), "));
   for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
            {"board", "--pattern", "9x6"},
            {"board", "--target", "charuco", "--pattern", "11x8", "--out", chess},
