@@ -71,6 +71,12 @@ TEST(CompareCameras, ACalibrationAgainstItselfIsZero) {
 
 TEST(CompareCameras, SameAsMrcalProjectionDiff) {
   if (!have_mrcal()) {
+    // CI installs python3-mrcal (scripts/install_deps.sh) and sets CAMCALIB_REQUIRE_MRCAL=1
+    // (.ci/run): there the comparison must run.
+    const char* required = std::getenv("CAMCALIB_REQUIRE_MRCAL");
+    if (required != nullptr && std::string(required) == "1") {
+      FAIL() << "python3-mrcal is not installed but CAMCALIB_REQUIRE_MRCAL=1";
+    }
     GTEST_SKIP() << "python3-mrcal is not installed (scripts/install_deps.sh installs it): "
                     "the comparison with mrcal is skipped";
   }

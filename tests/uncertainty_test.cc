@@ -105,6 +105,12 @@ std::vector<Eigen::Matrix2d> mrcal_covariances(const CalibrationResult& result,
 void expect_same_as_mrcal(const Camera& truth, const CalibrationOptions& options_in,
                           int num_views, int rows, int cols, double wide_angle = 0.0) {
   if (!have_mrcal()) {
+    // CI installs python3-mrcal (scripts/install_deps.sh) and sets CAMCALIB_REQUIRE_MRCAL=1
+    // (.ci/run): there the comparison must run.
+    const char* required = std::getenv("CAMCALIB_REQUIRE_MRCAL");
+    if (required != nullptr && std::string(required) == "1") {
+      FAIL() << "python3-mrcal is not installed but CAMCALIB_REQUIRE_MRCAL=1";
+    }
     GTEST_SKIP() << "python3-mrcal is not installed (scripts/install_deps.sh installs it): "
                     "the comparison with mrcal is skipped";
   }
