@@ -10,6 +10,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "camcalib/io/corner_io.h"
+#include "camcalib/io/rig_io.h"
 #include "camcalib/rig.h"
 
 namespace camcalib {
@@ -142,6 +143,56 @@ TEST(RigOpenCvTest, FixIntrinsicAgreesWithStereoCalibrate) {
               o.cameras[static_cast<size_t>(c)].initial_guess->params());
   }
   expect_agreement(result, K1, D1, K2, D2, R, T, 1e-3, false);
+}
+
+Camera pinhole(double skew) {
+  CameraParams p = CameraParams::Zero(model_info(CameraModel::kPinholeRadtan).num_params);
+  p[kFx] = 800.0;
+  p[kFy] = 790.0;
+  p[kCx] = 330.0;
+  p[kCy] = 245.0;
+  p[kSkew] = skew;
+  p[kNumCommonParams] = -0.1;
+  return Camera(CameraModel::kPinholeRadtan, p, 640, 480);
+}
+
+// F as cv::stereoCalibrate returns it: scaled to F(2,2) = 1, and x2^T F x1 = 0 for the two
+// (undistorted) pixels of one point.
+TEST(StereoRectificationTest, FundamentalMatrixScaledAsOpenCv) {
+  const Camera camera = pinhole(0.0);
+  const SE3 T_2_1 = SE3::from_rvec_tvec(Eigen::Vector3d(0.02, -0.05, 0.01), Eigen::Vector3d(-0.1, 0.004, 0.002));
+  StereoRectification s;
+  ASSERT_TRUE(stereo_rectification(camera, camera, T_2_1, &s).ok());
+  EXPECT_DOUBLE_EQ(s.F.at<double>(2, 2), 1.0);
+  EXPECT_TRUE(s.warnings.empty());
+  Eigen::Matrix3d F;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) F(r, c) = s.F.at<double>(r, c);
+  }
+  const Eigen::Vector3d p1(0.2, -0.1, 1.5);
+  const Eigen::Vector3d p2 = T_2_1 * p1;
+  const Eigen::Vector3d x1 = camera.K() * (p1 / p1.z());
+  const Eigen::Vector3d x2 = camera.K() * (p2 / p2.z());
+  EXPECT_NEAR(x2.dot(F * x1), 0.0, 1e-9);
+  // Identical cameras and no rotation: F(2,2) = 0, so F is scaled to unit norm instead.
+  ASSERT_TRUE(stereo_rectification(camera, camera, SE3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.1, 0, 0)), &s).ok());
+  Eigen::Matrix3d F0;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) F0(r, c) = s.F.at<double>(r, c);
+  }
+  EXPECT_TRUE(F0.allFinite());
+  EXPECT_NEAR(F0.norm(), 1.0, 1e-12);
+}
+
+// OpenCV's stereo functions ignore skew: exporting a camera with one says so.
+TEST(StereoRectificationTest, SkewIsWarnedAbout) {
+  StereoRectification s;
+  const SE3 T_2_1(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.1, 0, 0));
+  ASSERT_TRUE(stereo_rectification(pinhole(0.0), pinhole(0.7), T_2_1, &s).ok());
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_NE(s.warnings[0].find("M2"), std::string::npos) << s.warnings[0];
+  EXPECT_NE(s.warnings[0].find("skew 0.7 px"), std::string::npos) << s.warnings[0];
+  EXPECT_NE(s.warnings[0].find("ignore it"), std::string::npos) << s.warnings[0];
 }
 
 }  // namespace

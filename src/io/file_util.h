@@ -6,10 +6,20 @@
 #include <functional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "camcalib/io/io_error.h"
 
+namespace camcalib {
+class Camera;
+}
+
 namespace camcalib::detail {
+
+/// When `camera` has a non-zero skew: appends to `warnings` (if not null) that the
+/// `format` ("OpenCV", "ROS", "OpenCV stereo") file holds it but OpenCV's functions and
+/// ROS ignore it.
+void add_skew_warning(const Camera& camera, const char* format, std::vector<std::string>* warnings);
 
 /// Writes `contents` to a new temporary file next to `path`, then renames it over `path`,
 /// so that readers see the old file or the whole new one, and a failure (disk full, no

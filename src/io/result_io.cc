@@ -191,6 +191,9 @@ void write_storage_value(cv::FileStorage& fs, const OrderedJson& value) {
   }
 }
 
+}  // namespace
+
+namespace detail {
 // What OpenCV's and ROS' tools will not see in a file: a non-zero skew, which they take
 // as 0 (cv::projectPoints and cv::undistort read fx fy cx cy only; cv::fisheye takes its
 // skew as a separate argument).
@@ -202,6 +205,10 @@ void add_skew_warning(const Camera& camera, const char* format, std::vector<std:
                         "ignore it (they use fx fy cx cy only)");
   }
 }
+}  // namespace detail
+
+namespace {
+using detail::add_skew_warning;
 
 // ---- JSON ---------------------------------------------------------------------------------
 

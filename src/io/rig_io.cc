@@ -365,9 +365,23 @@ IoStatus stereo_rectification(const Camera& camera1, const Camera& camera2, cons
     s.T.at<double>(r, 0) = t[r];
     for (int c = 0; c < 3; ++c) s.R.at<double>(r, c) = R(r, c);
   }
-  // E = [T]_x R, F = M2^-T E M1^-1 (as cv::stereoCalibrate returns them).
+  // E = [T]_x R, F = M2^-T E M1^-1 scaled to F(2,2) = 1, as cv::stereoCalibrate returns
+  // them. When F(2,2) is (near) 0 (e.g. a purely vertical or forward baseline through the
+  // principal points) that scale does not exist: F is then scaled to unit Frobenius norm.
   const Eigen::Matrix3d E = skew(t) * R;
-  const Eigen::Matrix3d F = camera2.K().inverse().transpose() * E * camera1.K().inverse();
+  Eigen::Matrix3d F = camera2.K().inverse().transpose() * E * camera1.K().inverse();
+  const double F_norm = F.norm();
+  if (F_norm > 0.0) {
+    if (std::abs(F(2, 2)) > 1e-12 * F_norm) {
+      F /= F(2, 2);
+    } else {
+      F /= F_norm;
+    }
+  }
+  // OpenCV's stereo functions (stereoRectify, the M1 M2 of the file) ignore skew.
+  s.warnings.clear();
+  detail::add_skew_warning(camera1, "OpenCV stereo (M1)", &s.warnings);
+  detail::add_skew_warning(camera2, "OpenCV stereo (M2)", &s.warnings);
   s.E = cv::Mat(3, 3, CV_64F);
   s.F = cv::Mat(3, 3, CV_64F);
   for (int r = 0; r < 3; ++r) {
@@ -390,7 +404,7 @@ IoStatus stereo_rectification(const Camera& camera1, const Camera& camera2, cons
 }
 
 IoStatus format_rig_result(ResultFormat format, const RigResult& result, const RigFileOptions& options,
-                           std::string* text, int ros_camera) {
+                           std::string* text, int ros_camera, std::vector<std::string>* warnings) {
   if (result.cameras.empty()) return IoStatus::failure("", 0, "the rig has no camera");
   switch (format) {
     case ResultFormat::kJson: return json_text(result, options, text);
@@ -408,6 +422,11 @@ IoStatus format_rig_result(ResultFormat format, const RigResult& result, const R
                                                    result.cameras[1].calibration.camera,
                                                    result.cameras[1].T_cam_ref * result.cameras[0].T_cam_ref.inverse(), &s);
       if (!status.ok()) return status;
+      if (warnings != nullptr) {
+        for (const std::string& w : s.warnings) {
+          if (std::find(warnings->begin(), warnings->end(), w) == warnings->end()) warnings->push_back(w);
+        }
+      }
       if (format == ResultFormat::kOpenCv) return opencv_text(s, result, text);
       *text = ros_text(s, result, ros_camera);
       return IoStatus::success();
@@ -417,12 +436,13 @@ IoStatus format_rig_result(ResultFormat format, const RigResult& result, const R
 }
 
 IoStatus write_rig_result(const std::string& path, ResultFormat format, const RigResult& result,
-                          const RigFileOptions& options, std::vector<std::string>* written) {
+                          const RigFileOptions& options, std::vector<std::string>* written,
+                          std::vector<std::string>* warnings) {
   std::vector<std::pair<std::string, std::string>> files;
   const int count = format == ResultFormat::kRos ? static_cast<int>(result.cameras.size()) : 1;
   for (int c = 0; c < count; ++c) {
     std::string text;
-    IoStatus status = format_rig_result(format, result, options, &text, c);
+    IoStatus status = format_rig_result(format, result, options, &text, c, warnings);
     if (!status.ok()) {
       status.error->file = path;
       return status;

@@ -52,19 +52,26 @@ struct StereoRectification {
   cv::Mat M1, D1, M2, D2, R, T, E, F, R1, R2, P1, P2, Q;
   cv::Size image_size;
   bool vertical = false;  ///< The cameras are one above the other (P2(1,3) holds the baseline).
+  /// What OpenCV will not see: a non-zero skew of either camera (OpenCV's stereo
+  /// functions ignore it, so M1 M2 and the rectification are wrong for such a camera).
+  std::vector<std::string> warnings;
 };
-/// Fails for a model OpenCV's stereo functions do not have (only the Brown-Conrady
+/// F is scaled to F(2,2) = 1 as cv::stereoCalibrate returns it (to unit norm when F(2,2)
+/// is 0). Fails for a model OpenCV's stereo functions do not have (only the Brown-Conrady
 /// models), cameras of different image sizes, or without an image size.
 IoStatus stereo_rectification(const Camera& camera1, const Camera& camera2, const SE3& T_2_1,
                               StereoRectification* out);
 
 /// Writes `result` at `path` in `format`: kJson, kKalibr, kOpenCv (two cameras), kRos (two
 /// cameras: PATH_STEM-NAME.yaml per camera, e.g. rig-left.yaml; `written` lists the files).
+/// `warnings` (if not null) gets what the file's readers will not see (StereoRectification::warnings).
 IoStatus write_rig_result(const std::string& path, ResultFormat format, const RigResult& result,
-                          const RigFileOptions& options, std::vector<std::string>* written);
+                          const RigFileOptions& options, std::vector<std::string>* written,
+                          std::vector<std::string>* warnings = nullptr);
 
 /// The text of one rig file (for kRos: camera `ros_camera`'s).
 IoStatus format_rig_result(ResultFormat format, const RigResult& result,
-                           const RigFileOptions& options, std::string* text, int ros_camera = 0);
+                           const RigFileOptions& options, std::string* text, int ros_camera = 0,
+                           std::vector<std::string>* warnings = nullptr);
 
 }  // namespace camcalib
