@@ -107,6 +107,12 @@ std::vector<Eigen::Matrix2d> mrcal_covariances(const CalibrationResult& result,
 void expect_same_as_mrcal(const Camera& truth, const CalibrationOptions& options_in,
                           int num_views, int rows, int cols, double wide_angle = 0.0) {
   if (!have_mrcal()) {
+    // CI installs python3-mrcal (scripts/install_deps.sh) and sets CAMCALIB_REQUIRE_MRCAL=1
+    // (.ci/run): there the comparison must run.
+    const char* required = std::getenv("CAMCALIB_REQUIRE_MRCAL");
+    if (required != nullptr && std::string(required) == "1") {
+      FAIL() << "python3-mrcal is not installed but CAMCALIB_REQUIRE_MRCAL=1";
+    }
     GTEST_SKIP() << "python3-mrcal is not installed (scripts/install_deps.sh installs it): "
                     "the comparison with mrcal is skipped";
   }
@@ -320,6 +326,31 @@ TEST(ProjectionUncertainty, NotOkWithoutAnAnswer) {
   EXPECT_FALSE(projection_uncertainty(result, {std::nan(""), 400.0}).ok);
   // No image size: no grid.
   EXPECT_TRUE(projection_uncertainty_grid(result).values_px.empty());
+}
+
+// Without redundancy (2 x points <= free parameters) calibrate() leaves pixel_noise_px at 0:
+// the uncertainty is then unknown, not a valid 0 px.
+TEST(ProjectionUncertainty, NotOkWithoutAnEstimateOfThePixelNoise) {
+  SyntheticOptions board;
+  board.num_views = 6;
+  board.noise_px = 0.3;
+  const Camera truth = testing::default_synthetic_camera();
+  const SyntheticScene scene = make_scene(truth, board);
+  CalibrationOptions options;
+  options.image_width = truth.image_width();
+  options.image_height = truth.image_height();
+  CalibrationResult result = calibrate(scene.views, options);
+  ASSERT_TRUE(result.ok());
+  ASSERT_TRUE(projection_uncertainty(result, {600.0, 400.0}).ok);
+  ASSERT_FALSE(projection_uncertainty_grid(result).values_px.empty());
+  for (const double sigma : {0.0, -1.0, std::nan(""), kInfinity}) {
+    result.pixel_noise_px = sigma;
+    EXPECT_FALSE(projection_uncertainty(result, {600.0, 400.0}).ok) << sigma;
+    EXPECT_FALSE(projection_uncertainty(result, {600.0, 400.0}, 2.0).ok) << sigma;
+    const UncertaintyGrid grid = projection_uncertainty_grid(result);
+    EXPECT_TRUE(grid.values_px.empty()) << sigma;
+    EXPECT_LT(grid.centre_px, 0.0) << sigma;
+  }
 }
 
 }  // namespace
