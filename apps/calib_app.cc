@@ -351,9 +351,10 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
                    : "'" + text + "' is not COLSxROWS inner corners, each at least 3";
       });
   app->add_option("--detector", flags->detector,
-                  "With --images: auto (findChessboardCornersSB, then the classic detector "
-                  "where it finds nothing; the default), sb, or classic (about 15 times "
-                  "faster)")
+                  "With --images: auto (the default: the classic detector on the image "
+                  "reduced to at most 1280 px, findChessboardCornersSB where that finds "
+                  "nothing or fails the check, corners refined at full resolution), sb, or "
+                  "classic (at full resolution)")
       ->type_name("auto|sb|classic")
       ->group(input)
       ->check([](const std::string& text) {
@@ -673,7 +674,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
              "calib_app undistort --help, calib_app rig --help (a rig of cameras),\n"
              "calib_app rectify --help (a stereo pair's images), calib_app compare --help\n"
              "(compare A B [C ...]: how different calibrations of one camera are, as\n"
-             "mrcal's projection_diff).\n");
+             "mrcal's projection_diff), calib_app board --help (a target to print).\n");
   CalibrateFlags flags;
   add_calibrate_options(&app, options, &flags);
   CLI::App* calibrate_cmd = app.add_subcommand(
@@ -1117,8 +1118,14 @@ void print_summary(const AppOptions& options, const InputViews& input,
     out << input.detection << "\n";
     // The images left out, by name, so that they can be retaken.
     for (const IoError& w : input.warnings) {
-      out << "  skipped " << std::filesystem::path(w.file).filename().string() << ": "
-          << w.message << "\n";
+      // Detection's warnings end in "; skipped", which the line already says.
+      std::string why = w.message;
+      const std::string tail = "; skipped";
+      if (why.size() > tail.size() && why.compare(why.size() - tail.size(), tail.size(), tail) == 0) {
+        why.resize(why.size() - tail.size());
+      }
+      out << "  skipped " << std::filesystem::path(w.file).filename().string() << ": " << why
+          << "\n";
     }
   }
   out << "Board: "
