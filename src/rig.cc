@@ -126,6 +126,54 @@ SE3 robust_average(const std::vector<SE3>& samples) {
   return SE3(q, t);
 }
 
+// Board poses (in the reference camera) that agree: rotations within kAgreeDegrees,
+// translations within kAgreeFraction of their distance. A board numbered from the other end
+// is 180 degrees off; solo poses are good to a degree or so.
+constexpr double kAgreeDegrees = 10.0;
+// Joint RMS beyond both this ratio to the solo RMS and this excess over it: a warning.
+constexpr double kJointRmsRatio = 2.0;
+constexpr double kJointRmsExcessPx = 0.5;
+constexpr double kAgreeFraction = 0.25;
+bool poses_agree(const SE3& a, const SE3& b) {
+  const double angle = so3_log(a.quaternion().conjugate() * b.quaternion()).norm();
+  const double distance = std::max(a.translation().norm(), b.translation().norm());
+  return angle <= kAgreeDegrees * M_PI / 180.0 &&
+         (a.translation() - b.translation()).norm() <= kAgreeFraction * distance;
+}
+
+// The numbering of `board` turned 180 degrees about the centre of its bounding box: point
+// i's pixel becomes that of point permutation[i], whose board point is i's turned; `turn`
+// maps board points to turned ones (T_cam_board * turn is the pose in the new numbering).
+// False unless the set of board points maps onto itself.
+bool turned_numbering(const std::vector<Eigen::Vector2d>& board, std::vector<int>* permutation,
+                      SE3* turn) {
+  if (board.empty()) return false;
+  Eigen::Vector2d low = board[0], high = board[0];
+  for (const Eigen::Vector2d& b : board) {
+    low = low.cwiseMin(b);
+    high = high.cwiseMax(b);
+  }
+  const Eigen::Vector2d twice_centre = low + high;
+  const double tolerance = 1e-6 * std::max(1e-12, (high - low).maxCoeff());
+  permutation->assign(board.size(), -1);
+  std::vector<char> taken(board.size(), 0);
+  for (size_t i = 0; i < board.size(); ++i) {
+    const Eigen::Vector2d turned = twice_centre - board[i];
+    for (size_t j = 0; j < board.size(); ++j) {
+      if (!taken[j] && (board[j] - turned).cwiseAbs().maxCoeff() <= tolerance) {
+        (*permutation)[i] = static_cast<int>(j);
+        taken[j] = 1;
+        break;
+      }
+    }
+    if ((*permutation)[i] < 0) return false;
+  }
+  // p -> Rz(180) p + (2 cx, 2 cy, 0).
+  *turn = SE3(Eigen::Quaterniond(0.0, 0.0, 0.0, 1.0),
+              Eigen::Vector3d(twice_centre.x(), twice_centre.y(), 0.0));
+  return true;
+}
+
 // One camera's view of one frame in the joint problem.
 struct Observation {
   int camera = 0;
@@ -274,7 +322,7 @@ std::string join(const std::vector<std::string>& names) {
   return out;
 }
 
-RigResult calibrate_rig_in_board_units(const RigObservations& rig, const RigOptions& options) {
+RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& options) {
   const auto start = Clock::now();
   RigResult result;
   const size_t num_cameras = rig.cameras.size();
@@ -390,47 +438,128 @@ RigResult calibrate_rig_in_board_units(const RigObservations& rig, const RigOpti
   }
 
   // --- Camera poses: breadth-first from the reference over shared frames ---
-  std::vector<char> placed(num_cameras, 0);
-  placed[0] = 1;
-  std::deque<size_t> queue = {0};
-  while (!queue.empty()) {
-    const size_t p = queue.front();
-    queue.pop_front();
-    for (size_t c = 0; c < num_cameras; ++c) {
-      if (placed[c]) continue;
-      // Every frame camera c shares with a placed camera: T_c_ref = T_c_board T_p_board^-1 T_p_ref.
-      std::vector<SE3> samples;
-      bool shares_with_p = false;
-      for (size_t f = 0; f < num_frames; ++f) {
-        const int vc = view_of[c][f];
-        if (vc < 0) continue;
-        for (size_t q = 0; q < num_cameras; ++q) {
-          const int vq = view_of[q][f];
-          if (!placed[q] || vq < 0) continue;
-          if (q == p) shares_with_p = true;
-          samples.push_back(cameras[c].alone.views[static_cast<size_t>(vc)].T_cam_board *
-                            cameras[q].alone.views[static_cast<size_t>(vq)].T_cam_board.inverse() *
-                            cameras[q].T_cam_ref);
+  std::vector<char> placed;
+  const auto place_cameras = [&] {
+    placed.assign(num_cameras, 0);
+    placed[0] = 1;
+    cameras[0].T_cam_ref = SE3();
+    std::deque<size_t> queue = {0};
+    while (!queue.empty()) {
+      const size_t p = queue.front();
+      queue.pop_front();
+      for (size_t c = 0; c < num_cameras; ++c) {
+        if (placed[c]) continue;
+        // Every frame camera c shares with a placed camera: T_c_ref = T_c_board T_p_board^-1 T_p_ref.
+        std::vector<SE3> samples;
+        bool shares_with_p = false;
+        for (size_t f = 0; f < num_frames; ++f) {
+          const int vc = view_of[c][f];
+          if (vc < 0) continue;
+          for (size_t q = 0; q < num_cameras; ++q) {
+            const int vq = view_of[q][f];
+            if (!placed[q] || vq < 0) continue;
+            if (q == p) shares_with_p = true;
+            samples.push_back(cameras[c].alone.views[static_cast<size_t>(vc)].T_cam_board *
+                              cameras[q].alone.views[static_cast<size_t>(vq)].T_cam_board.inverse() *
+                              cameras[q].T_cam_ref);
+          }
         }
+        if (!shares_with_p) continue;
+        cameras[c].T_cam_ref = robust_average(samples);
+        placed[c] = 1;
+        queue.push_back(c);
       }
-      if (!shares_with_p) continue;
-      cameras[c].T_cam_ref = robust_average(samples);
-      placed[c] = 1;
-      queue.push_back(c);
     }
+    std::vector<std::string> cut_off, connected;
+    for (size_t c = 0; c < num_cameras; ++c) {
+      (placed[c] ? connected : cut_off).push_back(rig.cameras[c].name);
+    }
+    if (cut_off.empty()) return std::string();
+    return std::string(cut_off.size() == 1 ? "camera " : "cameras ") + join(cut_off) +
+           (cut_off.size() == 1 ? " shares" : " share") +
+           " no used frame, directly or through other cameras, with " + join(connected) +
+           ": the cameras are not connected through mutual observations; take frames "
+           "in which both see the whole board";
+  };
+  std::string disconnected = place_cameras();
+  if (!disconnected.empty()) {
+    return fail(std::move(result), Status::kDisconnectedCameras, disconnected, start);
   }
-  std::vector<std::string> cut_off, connected;
-  for (size_t c = 0; c < num_cameras; ++c) {
-    (placed[c] ? connected : cut_off).push_back(rig.cameras[c].name);
+
+  // --- Corner numbering consistent across the cameras of each frame ---
+  // A board that looks the same turned 180 degrees about its centre (a chessboard whose
+  // inner-corner counts are both even or both odd) may be numbered from opposite ends by
+  // two cameras. Each camera's solo pose of the board, carried into the reference camera,
+  // should agree with the other cameras' in the same frame; where one does not, the turned
+  // numbering is tried (only when the board points map onto themselves under the turn) and
+  // kept if it agrees, else that camera's view of the frame is dropped.
+  bool repaired_or_dropped = false;
+  for (size_t f = 0; f < num_frames; ++f) {
+    std::vector<Observation>& list = frame_observations[f];
+    if (list.size() < 2) continue;
+    std::vector<SE3> board_in_ref(list.size());
+    for (size_t a = 0; a < list.size(); ++a) {
+      const CameraState& camera = cameras[static_cast<size_t>(list[a].camera)];
+      board_in_ref[a] = camera.T_cam_ref.inverse() *
+                        camera.alone.views[static_cast<size_t>(list[a].view)].T_cam_board;
+    }
+    // The anchor: the camera agreeing with the most others (ties: the earliest camera).
+    std::vector<int> agreements(list.size(), 0);
+    for (size_t a = 0; a < list.size(); ++a) {
+      for (size_t b = 0; b < list.size(); ++b) {
+        if (a != b && poses_agree(board_in_ref[a], board_in_ref[b])) ++agreements[a];
+      }
+    }
+    const size_t anchor = static_cast<size_t>(
+        std::max_element(agreements.begin(), agreements.end()) - agreements.begin());
+    std::vector<Observation> kept;
+    for (size_t a = 0; a < list.size(); ++a) {
+      if (a == anchor || poses_agree(board_in_ref[a], board_in_ref[anchor])) {
+        kept.push_back(list[a]);
+        continue;
+      }
+      const size_t c = static_cast<size_t>(list[a].camera);
+      const size_t k = static_cast<size_t>(list[a].view);
+      View& view = rig.cameras[c].views[k];
+      const std::string where = "camera " + rig.cameras[c].name + ", frame " + rig.frame_names[f];
+      repaired_or_dropped = true;
+      SE3 turn;
+      std::vector<int> permutation;
+      if (turned_numbering(view.board_points, &permutation, &turn) &&
+          poses_agree(board_in_ref[a] * turn, board_in_ref[anchor])) {
+        const View original = view;
+        std::vector<char>& inlier = cameras[c].inlier[k];
+        const std::vector<char> original_inlier = inlier;
+        for (size_t i = 0; i < permutation.size(); ++i) {
+          const size_t from = static_cast<size_t>(permutation[i]);
+          view.image_points[i] = original.image_points[from];
+          inlier[i] = original_inlier[from];
+        }
+        cameras[c].alone.views[k].T_cam_board = cameras[c].alone.views[k].T_cam_board * turn;
+        result.warnings.push_back(where + ": the corners were numbered from the other end of the "
+                                  "board than the other cameras'; renumbered (board turned 180 "
+                                  "degrees)");
+        kept.push_back(list[a]);
+        continue;
+      }
+      ViewResult& vr = result.cameras[c].calibration.views[k];
+      vr.used = false;
+      vr.problem = "its board pose disagrees with the other cameras' in the same frame; dropped";
+      cameras[c].alone.views[k].used = false;
+      result.warnings.push_back(where + ": the board pose disagrees with the other cameras' in "
+                                "this frame (a mis-detected or mis-numbered board); view dropped");
+    }
+    list = kept;
   }
-  if (!cut_off.empty()) {
-    return fail(std::move(result), Status::kDisconnectedCameras,
-                std::string(cut_off.size() == 1 ? "camera " : "cameras ") + join(cut_off) +
-                    (cut_off.size() == 1 ? " shares" : " share") +
-                    " no used frame, directly or through other cameras, with " + join(connected) +
-                    ": the cameras are not connected through mutual observations; take frames "
-                    "in which both see the whole board",
-                start);
+  if (repaired_or_dropped) {
+    for (auto& row : view_of) std::fill(row.begin(), row.end(), -1);
+    for (const auto& list : frame_observations) {
+      for (const Observation& o : list) view_of[static_cast<size_t>(o.camera)][static_cast<size_t>(o.frame)] = o.view;
+    }
+    disconnected = place_cameras();
+    if (!disconnected.empty()) {
+      return fail(std::move(result), Status::kDisconnectedCameras, disconnected, start);
+    }
   }
 
   // --- Frame poses from the first camera that saw each ---
@@ -661,6 +790,17 @@ RigResult calibrate_rig_in_board_units(const RigObservations& rig, const RigOpti
     frame.rms_px = std::sqrt(frame_ssr[f] / std::max(1, frame_points[f]));
   }
   result.rms_px = std::sqrt(ssr / std::max(1, result.num_points));
+  // A camera that fits much worse jointly than alone: the rig does not explain its views
+  // (a view of the wrong frame, a moved board, a camera that moved between frames).
+  for (size_t c = 0; c < num_cameras; ++c) {
+    const double joint = result.cameras[c].rms_px, alone = cameras[c].alone.rms_px;
+    if (joint > kJointRmsRatio * alone && joint > alone + kJointRmsExcessPx) {
+      result.warnings.push_back("WARNING: camera " + rig.cameras[c].name + " fits the rig much worse "
+                                "than alone (RMS " + format_number(joint) + " px jointly, " +
+                                format_number(alone) + " px alone): the rig does not explain its "
+                                "views; check that the frames are matched and the rig did not move");
+    }
+  }
   if (!std::isfinite(result.rms_px)) {
     return fail(std::move(result), Status::kNoConvergence,
                 "the joint solve diverged (a point left a camera's valid region)", start);

@@ -2,6 +2,7 @@
 // data/right: the corners of left*.jpg / right*.jpg, the 13 pairs stereo_calib.xml lists,
 // every board seen by both), on identical observations: flags 0 (every intrinsic and the
 // pose estimated), and CALIB_FIX_INTRINSIC (cameras held at cv::calibrateCamera's).
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -142,6 +143,44 @@ TEST(RigOpenCvTest, FixIntrinsicAgreesWithStereoCalibrate) {
               o.cameras[static_cast<size_t>(c)].initial_guess->params());
   }
   expect_agreement(result, K1, D1, K2, D2, R, T, 1e-3, false);
+}
+
+// The right camera numbers the corners from the other end of the board (the 9 x 6 grid
+// looks the same turned 180 degrees) in 3 of the 13 frames: calibrate_rig() renumbers them,
+// says so naming each, and finds the rig of the consistent numbering.
+TEST(RigOpenCvTest, RepairsCornersNumberedFromTheOtherEnd) {
+  const StereoSample s = load();
+  RigObservations flipped = s.rig;
+  const size_t frames[] = {2, 6, 10};
+  for (size_t f : frames) {
+    std::vector<Eigen::Vector2d>& image = flipped.cameras[1].views[f].image_points;
+    std::reverse(image.begin(), image.end());
+  }
+  for (bool reject : {false, true}) {
+    RigOptions o = options();
+    o.cameras[0].reject_outliers = reject;
+    const RigResult reference = calibrate_rig(s.rig, o);
+    ASSERT_TRUE(reference.ok()) << reference.message;
+    const RigResult result = calibrate_rig(flipped, o);
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_NEAR(result.rms_px, reference.rms_px, 0.05) << "reject " << reject;
+    const Eigen::Vector3d dt = result.cameras[1].T_cam_ref.translation() -
+                               reference.cameras[1].T_cam_ref.translation();
+    EXPECT_LT(dt.norm(), 0.5) << "reject " << reject << ": t = "
+                              << result.cameras[1].T_cam_ref.translation().transpose();
+    EXPECT_LT(so3_log(result.cameras[1].T_cam_ref.quaternion() *
+                      reference.cameras[1].T_cam_ref.quaternion().conjugate())
+                  .norm(),
+              1e-3);
+    for (size_t f : frames) {
+      const std::string needle = "camera right, frame " + s.rig.frame_names[f] + ": the corners were numbered";
+      bool found = false;
+      for (const std::string& w : result.warnings) found = found || w.find(needle) != std::string::npos;
+      EXPECT_TRUE(found) << needle;
+      EXPECT_TRUE(result.cameras[1].calibration.views[f].used);
+    }
+    EXPECT_EQ(result.warnings.size(), reference.warnings.size() + 3) << "reject " << reject;
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // standard deviations with noise, the reported standard deviations of T_cam_ref against
 // the spread over repeated noise draws, a rig of one camera is calibrate(), and the
 // failures (cameras not connected, malformed input).
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -100,6 +101,52 @@ TEST(RigTest, StereoExactRecoveryWithoutNoise) {
   ASSERT_LT(rig.clean.cameras[1].frames.size(), rig.T_ref_board.size());
   ASSERT_LT(rig.clean.cameras[0].frames.size(), rig.T_ref_board.size());
   expect_exact(rig, calibrate_rig(rig.clean, rig_options(rig)));
+}
+
+TEST(RigTest, CornersNumberedFromTheOtherEndAreRenumberedAndAMismatchedViewDropped) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  const SyntheticRig rig = stereo(so);
+  RigObservations data = rig.clean;
+  // Camera 1's views of frames camera 0 also saw.
+  std::vector<size_t> shared;
+  for (size_t k = 0; k < data.cameras[1].frames.size(); ++k) {
+    const int f = data.cameras[1].frames[k];
+    const auto& frames0 = data.cameras[0].frames;
+    if (std::find(frames0.begin(), frames0.end(), f) != frames0.end() &&
+        data.cameras[1].views[k].board_points.size() == static_cast<size_t>(so.rows * so.cols)) {
+      shared.push_back(k);
+    }
+  }
+  ASSERT_GE(shared.size(), 8u);
+  // Two views numbered from the other end (the 8 x 11 grid turned 180 degrees maps onto
+  // itself: reversing a full grid's order is the turn) ...
+  for (size_t k : {shared[1], shared[4]}) {
+    std::reverse(data.cameras[1].views[k].image_points.begin(),
+                 data.cameras[1].views[k].image_points.end());
+  }
+  // ... and one whose pixels are those of another of its views: a consistent view of the
+  // board, but not where the rig puts it.
+  data.cameras[1].views[shared[6]].image_points = data.cameras[1].views[shared[2]].image_points;
+  const RigResult result = calibrate_rig(data, rig_options(rig));
+  expect_exact(rig, result);
+  const auto has = [&](const std::string& needle) {
+    for (const std::string& w : result.warnings) {
+      if (w.find(needle) != std::string::npos) return true;
+    }
+    return false;
+  };
+  for (size_t k : {shared[1], shared[4]}) {
+    const std::string frame = data.frame_names[static_cast<size_t>(data.cameras[1].frames[k])];
+    EXPECT_TRUE(has("camera " + data.cameras[1].name + ", frame " + frame + ": the corners were numbered"))
+        << frame;
+    EXPECT_TRUE(result.cameras[1].calibration.views[k].used);
+  }
+  const std::string dropped = data.frame_names[static_cast<size_t>(data.cameras[1].frames[shared[6]])];
+  EXPECT_TRUE(has("camera " + data.cameras[1].name + ", frame " + dropped + ": the board pose disagrees"));
+  EXPECT_FALSE(result.cameras[1].calibration.views[shared[6]].used);
+  // The solo runs' warnings (coverage) as on the clean data, plus these three.
+  EXPECT_EQ(result.warnings.size(), calibrate_rig(rig.clean, rig_options(rig)).warnings.size() + 3);
 }
 
 TEST(RigTest, ChainOfDifferentModelsExactRecoveryWithoutNoise) {

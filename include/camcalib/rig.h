@@ -17,9 +17,16 @@
 //
 // Initialisation: each camera alone (calibrate(), with its outlier rejection), then each
 // camera's pose from the frames it shares with an already placed camera (a robust average
-// over those frames, breadth-first over the cameras' connectivity), then the joint solve
+// over those frames, breadth-first over the cameras' connectivity), then a check of every
+// frame: a camera whose board pose (carried into the reference camera) is more than 10
+// degrees or 25% of the distance off the other cameras' is tried with the corners numbered
+// from the other end (the board turned 180 degrees about its centre, when the board points
+// map onto themselves under that turn: a chessboard with both inner-corner counts even or
+// both odd) and renumbered if that agrees, else its view of the frame is dropped, each
+// with a warning naming camera and frame; then the joint solve
 // with outliers rejected per camera, the frame poses eliminated (Schur complement) so that
-// every step is linear in the number of frames. A rig of one camera is calibrate().
+// every step is linear in the number of frames. A camera whose joint RMS is more than
+// twice and 0.5 px above its solo RMS gets a warning. A rig of one camera is calibrate().
 #pragma once
 
 #include <string>
