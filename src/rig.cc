@@ -735,10 +735,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     int all_points = 0;
     for (size_t k = 0; k < rig.cameras[c].views.size(); ++k) {
       ViewResult& vr = calibration.views[k];
-      if (!vr.used) {
-        calibration.num_outliers += vr.num_outliers;
-        continue;
-      }
+      if (!vr.used) continue;  // Its points are in no count (calibrate.h).
       const size_t f = static_cast<size_t>(rig.cameras[c].frames[k]);
       vr.T_cam_board = cameras[c].T_cam_ref * T_ref_board[f];
       view_residuals(cameras[c], T_ref_board[f], rig.cameras[c].views[k], &vr.residuals);
@@ -768,6 +765,10 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       calibration.num_outliers += vr.num_outliers;
     }
     calibration.num_points = camera_points[c];
+    calibration.num_points_all = calibration.num_points + calibration.num_outliers;
+    calibration.num_used_views = static_cast<int>(
+        std::count_if(calibration.views.begin(), calibration.views.end(),
+                      [](const ViewResult& v) { return v.used; }));
     calibration.rms_px = std::sqrt(camera_ssr[c] / std::max(1, camera_points[c]));
     calibration.rms_all_px = std::sqrt(all_ssr / std::max(1, all_points));
     calibration.stages.push_back({"rig", calibration.rms_px});

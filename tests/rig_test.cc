@@ -149,6 +149,39 @@ TEST(RigTest, CornersNumberedFromTheOtherEndAreRenumberedAndAMismatchedViewDropp
   EXPECT_EQ(result.warnings.size(), calibrate_rig(rig.clean, rig_options(rig)).warnings.size() + 3);
 }
 
+// A view the solo calibration drops (most of its points off) keeps its points out of the
+// camera's counts: num_points_all = num_points + num_outliers over the used views.
+TEST(RigTest, DroppedViewsAreInNoPointCount) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  so.noise_px = 0.3;
+  const SyntheticRig rig = stereo(so);
+  RigObservations data = rig.noisy;
+  std::vector<Eigen::Vector2d>& image = data.cameras[1].views[3].image_points;
+  for (size_t i = 0; i < image.size() * 7 / 10; ++i) image[i] += Eigen::Vector2d(40.0 + i, -30.0);
+  const RigResult result = calibrate_rig(data, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_FALSE(result.cameras[1].calibration.views[3].used);
+  ASSERT_GT(result.cameras[1].calibration.views[3].num_outliers, 0);
+  int total = 0;
+  for (const RigCameraResult& camera : result.cameras) {
+    const CalibrationResult& c = camera.calibration;
+    int points = 0, outliers = 0, used = 0;
+    for (const ViewResult& v : c.views) {
+      if (!v.used) continue;
+      ++used;
+      points += static_cast<int>(v.residuals.size());
+      outliers += v.num_outliers;
+    }
+    EXPECT_EQ(c.num_outliers, outliers) << camera.name;
+    EXPECT_EQ(c.num_points_all, points) << camera.name;
+    EXPECT_EQ(c.num_points_all, c.num_points + c.num_outliers) << camera.name;
+    EXPECT_EQ(c.num_used_views, used) << camera.name;
+    total += c.num_points;
+  }
+  EXPECT_EQ(result.num_points, total);
+}
+
 TEST(RigTest, ChainOfDifferentModelsExactRecoveryWithoutNoise) {
   SyntheticRigOptions so;
   so.num_frames = 36;

@@ -53,8 +53,9 @@ struct RigObservations {
 
 struct RigOptions {
   /// Per camera, as for calibrate() (model, image size, flags, initial guess); one entry
-  /// applies to every camera. The outlier settings, tolerances, iterations and threads of
-  /// the first entry govern the joint solve.
+  /// applies to every camera. In the joint solve each camera's points are judged by its
+  /// own entry's outlier_threshold (against its own robust sigma); whether outliers are
+  /// rejected at all, the tolerances, iterations and threads are the first entry's.
   std::vector<CalibrationOptions> cameras = {CalibrationOptions{}};
   /// Hold every camera's parameters at its initial guess (every camera needs one) and
   /// estimate only the poses: cv::stereoCalibrate's CALIB_FIX_INTRINSIC.
