@@ -397,6 +397,10 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     state.alone = calibrate(rig.cameras[c].views, camera_options);
     RigCameraResult& out = result.cameras[c];
     out.calibration = state.alone;
+    // The solo run's noise and mean-pcam block are not the rig's (and were computed on the
+    // board points divided by the rig's unit): none until the joint solve sets the noise.
+    out.calibration.camera_frame_covariance.resize(0, 0);
+    out.calibration.pixel_noise_px = 0.0;
     for (const std::string& w : state.alone.warnings) {
       result.warnings.push_back("camera " + rig.cameras[c].name + ": " + w);
     }
@@ -850,6 +854,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     }
     calibration.std_dev = calibration.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     calibration.num_free_parameters = result.num_free_parameters;
+    calibration.pixel_noise_px = std::sqrt(sigma2);
     if (cameras[c].pose_offset < 0) continue;
     // [rho; phi] (left perturbation) to [phi; dt]: dt = rho - [t]_x phi.
     const Eigen::Matrix<double, 6, 6> C_tangent =

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "camcalib/rig.h"
+#include "camcalib/uncertainty.h"
 #include "pipeline/cost.h"
 #include "pipeline/rig_cost.h"
 #include "support/synthetic.h"
@@ -180,6 +181,35 @@ TEST(RigTest, DroppedViewsAreInNoPointCount) {
     total += c.num_points;
   }
   EXPECT_EQ(result.num_points, total);
+}
+
+// Each camera's result carries the rig's noise, not its solo run's, and no mean-pcam block
+// (the solo one was of other board units and another fit): projection_uncertainty() says
+// not available.
+TEST(RigTest, CamerasCarryTheRigsNoiseAndNoSoloUncertainty) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  so.noise_px = 0.3;
+  so.square = 25.0;  // A board unit that is not 1.
+  const SyntheticRig rig = stereo(so);
+  const RigResult result = calibrate_rig(rig.noisy, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  const double sigma = result.cameras[0].calibration.pixel_noise_px;
+  EXPECT_GT(sigma, 0.2);
+  EXPECT_LT(sigma, 0.4);
+  for (const RigCameraResult& camera : result.cameras) {
+    const CalibrationResult& c = camera.calibration;
+    EXPECT_EQ(c.pixel_noise_px, sigma) << camera.name;
+    EXPECT_EQ(c.camera_frame_covariance.size(), 0) << camera.name;
+    EXPECT_FALSE(projection_uncertainty(c, Eigen::Vector2d(c.camera.params()[kCx], c.camera.params()[kCy]), 1000.0).ok) << camera.name;
+  }
+  // sigma^2 = SSR / (2 N - p) over the joint solve.
+  const double ssr = result.rms_px * result.rms_px * result.num_points;
+  EXPECT_NEAR(sigma * sigma, ssr / (2.0 * result.num_points - result.num_free_parameters), 1e-9);
+  const CalibrationResult alone = calibrate(rig.noisy.cameras[1].views, rig_options(rig).cameras[1]);
+  ASSERT_TRUE(alone.ok());
+  EXPECT_GT(alone.camera_frame_covariance.size(), 0);
+  EXPECT_NE(result.cameras[1].calibration.pixel_noise_px, alone.pixel_noise_px);
 }
 
 TEST(RigTest, ChainOfDifferentModelsExactRecoveryWithoutNoise) {
