@@ -406,9 +406,12 @@ int run_rig(int argc, char** argv) {
     const Eigen::Vector3d rvec = rc.T_cam_ref.rvec() * (180.0 / M_PI);
     const Eigen::Vector3d t = rc.T_cam_ref.translation();
     const Vector6d& sd = rc.T_cam_ref_std_dev;
+    // The rotation's standard deviations are those of dphi in R -> exp(dphi) R (a small
+    // rotation about the camera frame's axes), not of the components of rvec.
     out << "  T_" << rc.name << "_" << result.cameras[0].name << ":\n";
     out << "    rotation (axis-angle, deg)  " << fmt("%11.6f", rvec.x()) << fmt(" %11.6f", rvec.y())
-        << fmt(" %11.6f", rvec.z()) << "   std dev " << fmt("%.3g", sd[0]) << fmt(" %.3g", sd[1])
+        << fmt(" %11.6f", rvec.z()) << "   std dev of a small rotation about the camera's x y z (deg) "
+        << fmt("%.3g", sd[0]) << fmt(" %.3g", sd[1])
         << fmt(" %.3g", sd[2]) << "\n";
     out << "    translation (board units)   " << fmt("%11.6g", t.x()) << fmt(" %11.6g", t.y())
         << fmt(" %11.6g", t.z()) << "   std dev " << fmt("%.3g", sd[3]) << fmt(" %.3g", sd[4])

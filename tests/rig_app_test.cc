@@ -62,6 +62,8 @@ TEST(RigAppTest, StereoSampleJsonAndSummary) {
   EXPECT_THAT(r.out, HasSubstr("calibrated 2 cameras from 13 frames"));
   EXPECT_THAT(r.out, HasSubstr("T_right_left:"));
   EXPECT_THAT(r.out, HasSubstr("baseline 83.1"));
+  // The rotation's standard deviations are of a small rotation about the axes, not of rvec.
+  EXPECT_THAT(r.out, HasSubstr("std dev of a small rotation about the camera's x y z (deg) "));
   EXPECT_THAT(r.out, HasSubstr("Worst frames:"));
   const Json j = Json::parse(testing::read_text(out));
   ASSERT_EQ(j["cameras"].size(), 2u);
