@@ -819,10 +819,67 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
 
   // --- Covariance, the frame poses eliminated: sigma^2 S^-1, sigma^2 = SSR / (2N - p) ---
   result.num_free_parameters = size + 6 * used_frames;
-  const RigSystem system = rig_system(cameras, frame_observations, T_ref_board, rig, size);
+  RigSystem system = rig_system(cameras, frame_observations, T_ref_board, rig, size);
   Eigen::MatrixXd inverse;
   int weakest = -1;
-  if (!system.ok || !invert(system.S, &inverse, &weakest)) {
+  bool inverted = system.ok && invert(system.S, &inverse, &weakest);
+  if (!inverted) {
+    // As calibrate() does: a camera whose minimum is on its model's first-order null value
+    // of a coefficient (ds: xi = 0) leaves S singular whatever the views; the covariance is
+    // then the one with that coefficient held, its standard deviation 0, said in a warning.
+    std::vector<std::string> held_names;
+    std::vector<CameraState> held = cameras;
+    for (size_t c = 0; c < num_cameras; ++c) {
+      const ModelInfo& info = model_info(cameras[c].model);
+      const int null = info.first_order_null_coefficient;
+      const Eigen::MatrixXd& basis = cameras[c].basis;
+      if (null < 0 || null >= basis.rows() ||
+          std::abs(cameras[c].params[null] - info.first_order_null_value) >= 1e-3) {
+        continue;
+      }
+      std::vector<int> kept;
+      for (int column = 0; column < basis.cols(); ++column) {
+        if (basis(null, column) == 0.0) kept.push_back(column);
+      }
+      if (kept.size() == static_cast<size_t>(basis.cols())) continue;
+      Eigen::MatrixXd reduced(basis.rows(), static_cast<int>(kept.size()));
+      for (size_t column = 0; column < kept.size(); ++column) {
+        reduced.col(static_cast<int>(column)) = basis.col(kept[column]);
+      }
+      held[c].basis = reduced;
+      held_names.push_back("camera " + rig.cameras[c].name + ": " +
+                           info.param_names[static_cast<size_t>(null)] + " ended at " +
+                           format_number(cameras[c].params[null]) + ": " + info.first_order_null_note);
+    }
+    if (!held_names.empty()) {
+      int held_size = 0;
+      for (CameraState& camera : held) {
+        camera.offset = held_size;
+        held_size += static_cast<int>(camera.basis.cols());
+      }
+      for (size_t c = 1; c < num_cameras; ++c) {
+        held[c].pose_offset = held_size;
+        held_size += 6;
+      }
+      const RigSystem held_system = rig_system(held, frame_observations, T_ref_board, rig, held_size);
+      int held_weakest = -1;
+      if (held_system.ok && invert(held_system.S, &inverse, &held_weakest)) {
+        inverted = true;
+        for (size_t c = 0; c < num_cameras; ++c) {
+          cameras[c].basis = held[c].basis;
+          cameras[c].offset = held[c].offset;
+          cameras[c].pose_offset = held[c].pose_offset;
+        }
+        for (const std::string& name : held_names) {
+          result.warnings.push_back(name + ", so the data do not determine it to first order "
+                                    "(the projection is determined: the same minimum); its "
+                                    "standard deviation is reported as 0 and the others' are "
+                                    "those with it held");
+        }
+      }
+    }
+  }
+  if (!inverted) {
     std::string what = "the data do not determine the rig";
     for (size_t c = 0; c < num_cameras && weakest >= 0; ++c) {
       const int k = static_cast<int>(cameras[c].basis.cols());

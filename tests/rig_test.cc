@@ -212,6 +212,34 @@ TEST(RigTest, CamerasCarryTheRigsNoiseAndNoSoloUncertainty) {
   EXPECT_NE(result.cameras[1].calibration.pixel_noise_px, alone.pixel_noise_px);
 }
 
+// A double-sphere camera whose minimum is at xi = 0 (the truth here): S is singular
+// whatever the views (calibrate() holds xi for the covariance); the rig does the same
+// instead of failing: xi's standard deviation 0, a warning naming the camera.
+TEST(RigTest, DoubleSphereAtXiZeroHoldsXiForTheCovariance) {
+  CameraParams p = CameraParams::Zero(model_info(CameraModel::kDoubleSphere).num_params);
+  p[kFx] = 500.0;
+  p[kFy] = 498.0;
+  p[kCx] = 512.0;
+  p[kCy] = 500.0;
+  p[DoubleSphereModel::kXi] = 0.0;
+  p[DoubleSphereModel::kAlpha] = 0.58;
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  const SyntheticRig rig = make_rig({rig_camera(0), Camera(CameraModel::kDoubleSphere, p, 1024, 1000)},
+                                    {SE3(), camera_at(Eigen::Vector3d(5.0, 0.1, -0.2), -28.0)}, so);
+  const RigResult result = calibrate_rig(rig.clean, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  const CalibrationResult& ds = result.cameras[1].calibration;
+  EXPECT_LT(std::abs(ds.camera.params()[DoubleSphereModel::kXi]), 1e-3);
+  EXPECT_EQ(ds.std_dev[DoubleSphereModel::kXi], 0.0);
+  bool warned = false;
+  for (const std::string& w : result.warnings) {
+    warned = warned || w.find("camera " + rig.clean.cameras[1].name + ": xi ended at") != std::string::npos;
+  }
+  EXPECT_TRUE(warned);
+  EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 1e-6);
+}
+
 TEST(RigTest, ChainOfDifferentModelsExactRecoveryWithoutNoise) {
   SyntheticRigOptions so;
   so.num_frames = 36;
