@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "camcalib/io/rectify.h"
 #include "support/io_test_util.h"
 
 namespace camcalib {
@@ -409,6 +410,37 @@ TEST(RigAppTest, RectifyBadInput) {
   r = run_app(tmp, {"rectify", "--calibration", rig, "--images", "left=" + left, "--out", out});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace camcalib
+
+namespace camcalib {
+namespace {
+
+// The rectified corners of a pair are compared by index only when they are the same board
+// numbered the same way: equal counts, first-to-last directions agreeing; a pattern that
+// looks the same turned 180 degrees is renumbered, any other is skipped.
+TEST(RigAppTest, RectifiedCornersArePairedOnlyWhenNumberedAlike) {
+  const std::vector<cv::Point2d> left = {{10, 20}, {20, 20}, {30, 20}, {10, 30}, {20, 30}, {30, 30}};
+  std::vector<cv::Point2d> right = left;
+  for (cv::Point2d& p : right) p.x -= 5.0;
+  const std::vector<cv::Point2d> right_in_order = right;
+  std::string problem;
+  std::vector<cv::Point2d> r = right;
+  EXPECT_TRUE(detail::pair_rectified_corners(left, &r, false, &problem));
+  EXPECT_EQ(r, right_in_order);
+  std::vector<cv::Point2d> reversed(right.rbegin(), right.rend());
+  r = reversed;
+  EXPECT_TRUE(detail::pair_rectified_corners(left, &r, true, &problem));
+  EXPECT_EQ(r, right_in_order);
+  r = reversed;
+  EXPECT_FALSE(detail::pair_rectified_corners(left, &r, false, &problem));
+  EXPECT_THAT(problem, ::testing::HasSubstr("opposite directions"));
+  r = right;
+  r.pop_back();
+  EXPECT_FALSE(detail::pair_rectified_corners(left, &r, true, &problem));
+  EXPECT_THAT(problem, ::testing::HasSubstr("6 and 5 corners"));
 }
 
 }  // namespace

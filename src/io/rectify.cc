@@ -266,6 +266,12 @@ RectifyResult rectify_stereo_dirs(const StereoFile& stereo, const std::string& n
       cv::undistortPoints(pixels[c], rectified[c], c == 0 ? rect.M1 : rect.M2, c == 0 ? rect.D1 : rect.D2,
                           c == 0 ? rect.R1 : rect.R2, c == 0 ? rect.P1 : rect.P2);
     }
+    std::string problem;
+    if (!detail::pair_rectified_corners(rectified[0], &rectified[1],
+                                        pattern_is_ambiguous(*options.pattern), &problem)) {
+      result.warnings.push_back({paths[0], 0, problem + "; not measured"});
+      continue;
+    }
     ++result.measured_pairs;
     for (size_t i = 0; i < rectified[0].size(); ++i) {
       const double d = rect.vertical ? rectified[1][i].x - rectified[0][i].x : rectified[1][i].y - rectified[0][i].y;
@@ -286,5 +292,28 @@ RectifyResult rectify_stereo_dirs(const StereoFile& stereo, const std::string& n
   if (result.num_pairs == 0) result.errors.push_back({dir1, 0, "no pair of images could be rectified"});
   return result;
 }
+
+namespace detail {
+
+bool pair_rectified_corners(const std::vector<cv::Point2d>& first, std::vector<cv::Point2d>* second,
+                            bool ambiguous, std::string* problem) {
+  if (first.size() != second->size() || first.size() < 2) {
+    *problem = "the boards of the pair have " + std::to_string(first.size()) + " and " +
+               std::to_string(second->size()) + " corners";
+    return false;
+  }
+  const auto agree = [&] { return (first.back() - first.front()).dot(second->back() - second->front()) > 0.0; };
+  if (agree()) return true;
+  if (ambiguous) {
+    std::reverse(second->begin(), second->end());
+    if (agree()) return true;
+    std::reverse(second->begin(), second->end());
+  }
+  *problem = "the corners of the pair's boards run in opposite directions (numbered from "
+             "different ends)";
+  return false;
+}
+
+}  // namespace detail
 
 }  // namespace camcalib

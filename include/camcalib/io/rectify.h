@@ -58,4 +58,14 @@ RectifyResult rectify_stereo_dirs(const StereoFile& stereo, const std::string& n
                                   const std::string& dir2, const std::string& out_dir,
                                   const RectifyOptions& options = {});
 
+namespace detail {
+/// Pairs two images' rectified corners of one board for the disparity: the counts must be
+/// equal and the first-to-last corner directions agree (positive dot product); when they
+/// do not and the pattern looks the same turned 180 degrees (`ambiguous`), `second` is
+/// reversed if that makes them agree. False, with `problem` set, when the pair cannot be
+/// measured.
+bool pair_rectified_corners(const std::vector<cv::Point2d>& first, std::vector<cv::Point2d>* second,
+                            bool ambiguous, std::string* problem);
+}  // namespace detail
+
 }  // namespace camcalib
