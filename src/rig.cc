@@ -599,6 +599,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   struct Block {
     Observation o;
     std::vector<double>* sqrt_weights;
+    bool dropped = false;  // Mostly outliers in the joint solve: weights 0, not judged again.
   };
   std::vector<Block> blocks;
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
@@ -627,7 +628,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       }
       const std::vector<char>& inlier = cameras[c].inlier[static_cast<size_t>(o.view)];
       for (size_t i = 0; i < inlier.size(); ++i) (*weights)[i] = inlier[i] ? 1.0 : 0.0;
-      blocks.push_back({o, weights});
+      blocks.push_back({o, weights, false});
     }
     problem.SetManifold(frame_block, &se3_manifold);
     ordering->AddElementToGroup(frame_block, 0);
@@ -684,6 +685,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   for (int round = 0; solver.reject_outliers && round < detail::kMaxRejectionRounds; ++round) {
     std::vector<std::vector<double>> norms(num_cameras);
     for (const Block& block : blocks) {
+      if (block.dropped) continue;
       const size_t c = static_cast<size_t>(block.o.camera);
       view_residuals(cameras[c], T_ref_board[static_cast<size_t>(block.o.frame)],
                      rig.cameras[c].views[static_cast<size_t>(block.o.view)], &residuals);
@@ -703,16 +705,40 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       threshold[c] = options.cameras[options.cameras.size() == 1 ? 0 : c].outlier_threshold * sigma;
     }
     bool changed = false;
-    for (const Block& block : blocks) {
+    for (Block& block : blocks) {
+      if (block.dropped) continue;
       const size_t c = static_cast<size_t>(block.o.camera);
       view_residuals(cameras[c], T_ref_board[static_cast<size_t>(block.o.frame)],
                      rig.cameras[c].views[static_cast<size_t>(block.o.view)], &residuals);
       std::vector<char>& inlier = cameras[c].inlier[static_cast<size_t>(block.o.view)];
+      int outliers = 0;
       for (size_t i = 0; i < residuals.size(); ++i) {
         const char in = residuals[i].norm() <= threshold[c] ? 1 : 0;
         if (in != inlier[i]) changed = true;
         inlier[i] = in;
+        if (!in) ++outliers;
         (*block.sqrt_weights)[i] = in ? 1.0 : 0.0;
+      }
+      // As calibrate() does: a view that is mostly outliers is dropped.
+      const double max_fraction = options.cameras[options.cameras.size() == 1 ? 0 : c].max_outlier_fraction;
+      const int inliers = static_cast<int>(residuals.size()) - outliers;
+      if (outliers > max_fraction * static_cast<double>(residuals.size()) || inliers < 4) {
+        block.dropped = true;
+        changed = true;
+        std::fill(block.sqrt_weights->begin(), block.sqrt_weights->end(), 0.0);
+        const size_t f = static_cast<size_t>(block.o.frame);
+        ViewResult& vr = result.cameras[c].calibration.views[static_cast<size_t>(block.o.view)];
+        vr.used = false;
+        vr.num_outliers = outliers;
+        vr.problem = std::to_string(outliers) + " of its " + std::to_string(residuals.size()) +
+                     " points are outliers in the joint solve (residual above " +
+                     format_number(threshold[c]) + " px); dropped";
+        result.warnings.push_back("camera " + rig.cameras[c].name + ", frame " +
+                                  rig.frame_names[f] + " dropped: " + vr.problem);
+        std::vector<Observation>& list = frame_observations[f];
+        list.erase(std::remove_if(list.begin(), list.end(),
+                                  [&](const Observation& o) { return o.camera == block.o.camera; }),
+                   list.end());
       }
     }
     if (!changed) {

@@ -240,6 +240,35 @@ TEST(RigTest, DoubleSphereAtXiZeroHoldsXiForTheCovariance) {
   EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 1e-6);
 }
 
+// A view the solo fit explains (its pose absorbs a 4 px shift of every corner) but the
+// rig does not (the frame's pose is the other camera's): mostly outliers in the joint
+// solve, dropped as calibrate() drops one, with a warning naming camera and frame.
+TEST(RigTest, ViewMostlyOutliersInTheJointSolveIsDropped) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  so.noise_px = 0.2;
+  const SyntheticRig rig = stereo(so);
+  RigObservations data = rig.noisy;
+  size_t k = 0;
+  for (; k < data.cameras[1].frames.size(); ++k) {
+    const auto& frames0 = data.cameras[0].frames;
+    if (std::find(frames0.begin(), frames0.end(), data.cameras[1].frames[k]) != frames0.end()) break;
+  }
+  ASSERT_LT(k, data.cameras[1].frames.size());
+  for (Eigen::Vector2d& p : data.cameras[1].views[k].image_points) p += Eigen::Vector2d(4.0, 0.0);
+  const RigResult result = calibrate_rig(data, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_FALSE(result.cameras[1].calibration.views[k].used);
+  const std::string needle = "camera " + data.cameras[1].name + ", frame " +
+                             data.frame_names[static_cast<size_t>(data.cameras[1].frames[k])] + " dropped: ";
+  bool warned = false;
+  for (const std::string& w : result.warnings) warned = warned || w.find(needle) != std::string::npos;
+  EXPECT_TRUE(warned) << needle;
+  const CalibrationResult& c = result.cameras[1].calibration;
+  EXPECT_EQ(c.num_points_all, c.num_points + c.num_outliers);
+  EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 0.05);
+}
+
 TEST(RigTest, ChainOfDifferentModelsExactRecoveryWithoutNoise) {
   SyntheticRigOptions so;
   so.num_frames = 36;

@@ -24,7 +24,8 @@
 // map onto themselves under that turn: a chessboard with both inner-corner counts even or
 // both odd) and renumbered if that agrees, else its view of the frame is dropped, each
 // with a warning naming camera and frame; then the joint solve
-// with outliers rejected per camera, the frame poses eliminated (Schur complement) so that
+// with outliers rejected per camera (a view mostly outliers, beyond its camera's
+// max_outlier_fraction, dropped as calibrate() drops one), the frame poses eliminated (Schur complement) so that
 // every step is linear in the number of frames. A camera whose joint RMS is more than
 // twice and 0.5 px above its solo RMS gets a warning. A rig of one camera is calibrate().
 #pragma once
