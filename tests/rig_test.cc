@@ -3,6 +3,7 @@
 // standard deviations with noise, the reported standard deviations of T_cam_ref against
 // the spread over repeated noise draws, a rig of one camera is calibrate(), and the
 // failures (cameras not connected, malformed input).
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -10,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "camcalib/rig.h"
+#include "camcalib/uncertainty.h"
 #include "pipeline/cost.h"
 #include "pipeline/rig_cost.h"
 #include "support/synthetic.h"
@@ -100,6 +102,171 @@ TEST(RigTest, StereoExactRecoveryWithoutNoise) {
   ASSERT_LT(rig.clean.cameras[1].frames.size(), rig.T_ref_board.size());
   ASSERT_LT(rig.clean.cameras[0].frames.size(), rig.T_ref_board.size());
   expect_exact(rig, calibrate_rig(rig.clean, rig_options(rig)));
+}
+
+TEST(RigTest, CornersNumberedFromTheOtherEndAreRenumberedAndAMismatchedViewDropped) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  const SyntheticRig rig = stereo(so);
+  RigObservations data = rig.clean;
+  // Camera 1's views of frames camera 0 also saw.
+  std::vector<size_t> shared;
+  for (size_t k = 0; k < data.cameras[1].frames.size(); ++k) {
+    const int f = data.cameras[1].frames[k];
+    const auto& frames0 = data.cameras[0].frames;
+    if (std::find(frames0.begin(), frames0.end(), f) != frames0.end() &&
+        data.cameras[1].views[k].board_points.size() == static_cast<size_t>(so.rows * so.cols)) {
+      shared.push_back(k);
+    }
+  }
+  ASSERT_GE(shared.size(), 8u);
+  // Two views numbered from the other end (the 8 x 11 grid turned 180 degrees maps onto
+  // itself: reversing a full grid's order is the turn) ...
+  for (size_t k : {shared[1], shared[4]}) {
+    std::reverse(data.cameras[1].views[k].image_points.begin(),
+                 data.cameras[1].views[k].image_points.end());
+  }
+  // ... and one whose pixels are those of another of its views: a consistent view of the
+  // board, but not where the rig puts it.
+  data.cameras[1].views[shared[6]].image_points = data.cameras[1].views[shared[2]].image_points;
+  const RigResult result = calibrate_rig(data, rig_options(rig));
+  expect_exact(rig, result);
+  const auto has = [&](const std::string& needle) {
+    for (const std::string& w : result.warnings) {
+      if (w.find(needle) != std::string::npos) return true;
+    }
+    return false;
+  };
+  for (size_t k : {shared[1], shared[4]}) {
+    const std::string frame = data.frame_names[static_cast<size_t>(data.cameras[1].frames[k])];
+    EXPECT_TRUE(has("camera " + data.cameras[1].name + ", frame " + frame + ": the corners were numbered"))
+        << frame;
+    EXPECT_TRUE(result.cameras[1].calibration.views[k].used);
+  }
+  const std::string dropped = data.frame_names[static_cast<size_t>(data.cameras[1].frames[shared[6]])];
+  EXPECT_TRUE(has("camera " + data.cameras[1].name + ", frame " + dropped + ": the board pose disagrees"));
+  EXPECT_FALSE(result.cameras[1].calibration.views[shared[6]].used);
+  // The solo runs' warnings (coverage) as on the clean data, plus these three.
+  EXPECT_EQ(result.warnings.size(), calibrate_rig(rig.clean, rig_options(rig)).warnings.size() + 3);
+}
+
+// A view the solo calibration drops (most of its points off) keeps its points out of the
+// camera's counts: num_points_all = num_points + num_outliers over the used views.
+TEST(RigTest, DroppedViewsAreInNoPointCount) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  so.noise_px = 0.3;
+  const SyntheticRig rig = stereo(so);
+  RigObservations data = rig.noisy;
+  std::vector<Eigen::Vector2d>& image = data.cameras[1].views[3].image_points;
+  for (size_t i = 0; i < image.size() * 7 / 10; ++i) image[i] += Eigen::Vector2d(40.0 + i, -30.0);
+  const RigResult result = calibrate_rig(data, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  ASSERT_FALSE(result.cameras[1].calibration.views[3].used);
+  ASSERT_GT(result.cameras[1].calibration.views[3].num_outliers, 0);
+  int total = 0;
+  for (const RigCameraResult& camera : result.cameras) {
+    const CalibrationResult& c = camera.calibration;
+    int points = 0, outliers = 0, used = 0;
+    for (const ViewResult& v : c.views) {
+      if (!v.used) continue;
+      ++used;
+      points += static_cast<int>(v.residuals.size());
+      outliers += v.num_outliers;
+    }
+    EXPECT_EQ(c.num_outliers, outliers) << camera.name;
+    EXPECT_EQ(c.num_points_all, points) << camera.name;
+    EXPECT_EQ(c.num_points_all, c.num_points + c.num_outliers) << camera.name;
+    EXPECT_EQ(c.num_used_views, used) << camera.name;
+    total += c.num_points;
+  }
+  EXPECT_EQ(result.num_points, total);
+}
+
+// Each camera's result carries the rig's noise, not its solo run's, and no mean-pcam block
+// (the solo one was of other board units and another fit): projection_uncertainty() says
+// not available.
+TEST(RigTest, CamerasCarryTheRigsNoiseAndNoSoloUncertainty) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  so.noise_px = 0.3;
+  so.square = 25.0;  // A board unit that is not 1.
+  const SyntheticRig rig = stereo(so);
+  const RigResult result = calibrate_rig(rig.noisy, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  const double sigma = result.cameras[0].calibration.pixel_noise_px;
+  EXPECT_GT(sigma, 0.2);
+  EXPECT_LT(sigma, 0.4);
+  for (const RigCameraResult& camera : result.cameras) {
+    const CalibrationResult& c = camera.calibration;
+    EXPECT_EQ(c.pixel_noise_px, sigma) << camera.name;
+    EXPECT_EQ(c.camera_frame_covariance.size(), 0) << camera.name;
+    EXPECT_FALSE(projection_uncertainty(c, Eigen::Vector2d(c.camera.params()[kCx], c.camera.params()[kCy]), 1000.0).ok) << camera.name;
+  }
+  // sigma^2 = SSR / (2 N - p) over the joint solve.
+  const double ssr = result.rms_px * result.rms_px * result.num_points;
+  EXPECT_NEAR(sigma * sigma, ssr / (2.0 * result.num_points - result.num_free_parameters), 1e-9);
+  const CalibrationResult alone = calibrate(rig.noisy.cameras[1].views, rig_options(rig).cameras[1]);
+  ASSERT_TRUE(alone.ok());
+  EXPECT_GT(alone.camera_frame_covariance.size(), 0);
+  EXPECT_NE(result.cameras[1].calibration.pixel_noise_px, alone.pixel_noise_px);
+}
+
+// A double-sphere camera whose minimum is at xi = 0 (the truth here): S is singular
+// whatever the views (calibrate() holds xi for the covariance); the rig does the same
+// instead of failing: xi's standard deviation 0, a warning naming the camera.
+TEST(RigTest, DoubleSphereAtXiZeroHoldsXiForTheCovariance) {
+  CameraParams p = CameraParams::Zero(model_info(CameraModel::kDoubleSphere).num_params);
+  p[kFx] = 500.0;
+  p[kFy] = 498.0;
+  p[kCx] = 512.0;
+  p[kCy] = 500.0;
+  p[DoubleSphereModel::kXi] = 0.0;
+  p[DoubleSphereModel::kAlpha] = 0.58;
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  const SyntheticRig rig = make_rig({rig_camera(0), Camera(CameraModel::kDoubleSphere, p, 1024, 1000)},
+                                    {SE3(), camera_at(Eigen::Vector3d(5.0, 0.1, -0.2), -28.0)}, so);
+  const RigResult result = calibrate_rig(rig.clean, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  const CalibrationResult& ds = result.cameras[1].calibration;
+  EXPECT_LT(std::abs(ds.camera.params()[DoubleSphereModel::kXi]), 1e-3);
+  EXPECT_EQ(ds.std_dev[DoubleSphereModel::kXi], 0.0);
+  bool warned = false;
+  for (const std::string& w : result.warnings) {
+    warned = warned || w.find("camera " + rig.clean.cameras[1].name + ": xi ended at") != std::string::npos;
+  }
+  EXPECT_TRUE(warned);
+  EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 1e-6);
+}
+
+// A view the solo fit explains (its pose absorbs a 4 px shift of every corner) but the
+// rig does not (the frame's pose is the other camera's): mostly outliers in the joint
+// solve, dropped as calibrate() drops one, with a warning naming camera and frame.
+TEST(RigTest, ViewMostlyOutliersInTheJointSolveIsDropped) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  so.noise_px = 0.2;
+  const SyntheticRig rig = stereo(so);
+  RigObservations data = rig.noisy;
+  size_t k = 0;
+  for (; k < data.cameras[1].frames.size(); ++k) {
+    const auto& frames0 = data.cameras[0].frames;
+    if (std::find(frames0.begin(), frames0.end(), data.cameras[1].frames[k]) != frames0.end()) break;
+  }
+  ASSERT_LT(k, data.cameras[1].frames.size());
+  for (Eigen::Vector2d& p : data.cameras[1].views[k].image_points) p += Eigen::Vector2d(4.0, 0.0);
+  const RigResult result = calibrate_rig(data, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_FALSE(result.cameras[1].calibration.views[k].used);
+  const std::string needle = "camera " + data.cameras[1].name + ", frame " +
+                             data.frame_names[static_cast<size_t>(data.cameras[1].frames[k])] + " dropped: ";
+  bool warned = false;
+  for (const std::string& w : result.warnings) warned = warned || w.find(needle) != std::string::npos;
+  EXPECT_TRUE(warned) << needle;
+  const CalibrationResult& c = result.cameras[1].calibration;
+  EXPECT_EQ(c.num_points_all, c.num_points + c.num_outliers);
+  EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 0.05);
 }
 
 TEST(RigTest, ChainOfDifferentModelsExactRecoveryWithoutNoise) {

@@ -17,9 +17,17 @@
 //
 // Initialisation: each camera alone (calibrate(), with its outlier rejection), then each
 // camera's pose from the frames it shares with an already placed camera (a robust average
-// over those frames, breadth-first over the cameras' connectivity), then the joint solve
-// with outliers rejected per camera, the frame poses eliminated (Schur complement) so that
-// every step is linear in the number of frames. A rig of one camera is calibrate().
+// over those frames, breadth-first over the cameras' connectivity), then a check of every
+// frame: a camera whose board pose (carried into the reference camera) is more than 10
+// degrees or 25% of the distance off the other cameras' is tried with the corners numbered
+// from the other end (the board turned 180 degrees about its centre, when the board points
+// map onto themselves under that turn: a chessboard with both inner-corner counts even or
+// both odd) and renumbered if that agrees, else its view of the frame is dropped, each
+// with a warning naming camera and frame; then the joint solve
+// with outliers rejected per camera (a view mostly outliers, beyond its camera's
+// max_outlier_fraction, dropped as calibrate() drops one), the frame poses eliminated (Schur complement) so that
+// every step is linear in the number of frames. A camera whose joint RMS is more than
+// twice and 0.5 px above its solo RMS gets a warning. A rig of one camera is calibrate().
 #pragma once
 
 #include <string>
@@ -46,8 +54,9 @@ struct RigObservations {
 
 struct RigOptions {
   /// Per camera, as for calibrate() (model, image size, flags, initial guess); one entry
-  /// applies to every camera. The outlier settings, tolerances, iterations and threads of
-  /// the first entry govern the joint solve.
+  /// applies to every camera. In the joint solve each camera's points are judged by its
+  /// own entry's outlier_threshold (against its own robust sigma); whether outliers are
+  /// rejected at all, the tolerances, iterations and threads are the first entry's.
   std::vector<CalibrationOptions> cameras = {CalibrationOptions{}};
   /// Hold every camera's parameters at its initial guess (every camera needs one) and
   /// estimate only the poses: cv::stereoCalibrate's CALIB_FIX_INTRINSIC.
@@ -60,7 +69,9 @@ struct RigCameraResult {
   std::vector<int> frames;
   /// The camera as calibrate() reports one, from the joint solve: parameters, their
   /// standard deviations and covariance (the frame poses and the other cameras' parameters
-  /// eliminated), per-view residuals and RMS, views' T_cam_board = T_cam_ref * T_ref_board.
+  /// eliminated), per-view residuals and RMS, views' T_cam_board = T_cam_ref * T_ref_board,
+  /// pixel_noise_px the rig's sigma (the same for every camera). camera_frame_covariance is
+  /// empty: projection_uncertainty() is not available for a rig camera (not ok).
   CalibrationResult calibration;
   /// Reference camera to this camera: p_cam = T_cam_ref * p_ref; translation in board units.
   SE3 T_cam_ref;
