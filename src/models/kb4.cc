@@ -77,7 +77,7 @@ bool Kb4Model::project(const double* params, const Eigen::Vector3d& p_cam,
     }
     if (!Jp.allFinite()) return false;
   }
-  Eigen::Matrix<double, 2, 3> Jq;
+  Eigen::Matrix<double, 2, 3> Jq = Eigen::Matrix<double, 2, 3>::Zero();  // (GCC 12 warns otherwise)
   if (J_point != nullptr) {
     // (x, y) = f(r^2, Z) (X, Y), with Q = d theta_d / d theta, c = Q Z / (r^2 + Z^2) (the
     // radial stretch d theta_d / d r) and f (the tangential one):
