@@ -242,6 +242,18 @@ int run_rig(int argc, char** argv) {
                   std::to_string(cameras.size()) + " cameras: use --format json or kalibr");
       return kExitUsage;
     }
+    // A coefficient Kalibr has no place for (k3 of radtan, skew): refused before the solve,
+    // as for one camera (a camera whose model comes from its guess is checked on writing).
+    if (format == ResultFormat::kKalibr) {
+      for (size_t c = 0; c < cameras.size(); ++c) {
+        if (c < guesses.size() && !guesses[c].empty()) continue;
+        if (const std::string problem = check_result_format(format, rig_options.cameras[c]);
+            !problem.empty()) {
+          print_error("--format kalibr: camera " + cameras[c].name + ": " + problem);
+          return kExitUsage;
+        }
+      }
+    }
   }
 
   if (!o.report.empty()) {

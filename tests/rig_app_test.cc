@@ -305,6 +305,15 @@ TEST(RigAppTest, StereoFormatsNeedTwoCameras) {
                  2, "--format opencv holds a stereo pair");
 }
 
+// A coefficient Kalibr cannot hold (radtan's k3, estimated by default) is a usage error
+// before the solve, as for one camera, not an input error after it.
+TEST(RigAppTest, KalibrWithK3IsAUsageErrorBeforeTheSolve) {
+  TempDir tmp;
+  expect_failure(tmp, {"rig", "--corners", "left=" + kLeft, "--corners", "right=" + kRight,
+                       "--square", "25", "--image-size", "640x480", "--format", "kalibr"},
+                 2, "--format kalibr: camera left: Kalibr's pinhole + radtan model has no k3");
+}
+
 // scripts/install_deps.sh: left*.jpg in opencv-samples/, right*.jpg in opencv-stereo/.
 const std::string kLeftImages = std::string(CAMCALIB_SOURCE_DIR) + "/third_party/opencv-samples";
 const std::string kRightImages = std::string(CAMCALIB_SOURCE_DIR) + "/third_party/opencv-stereo";
