@@ -471,6 +471,8 @@ int run_rectify(int argc, char** argv) {
   app.add_option("--pattern", pattern, "COLSxROWS inner corners: measure the rectification error");
   app.add_option("--match", match, "How images are paired: name (default) or order")
       ->check(CLI::IsMember({"name", "order"}));
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "Print nothing but warnings and errors");
   app.footer("Exit codes: 0 success, 2 usage error, 3 input error (the calibration cannot be\n"
              "read, the images cannot be paired, --out cannot be written).\n");
   try {
@@ -521,6 +523,7 @@ int run_rectify(int argc, char** argv) {
     for (const IoError& e : result.errors) print_error(e.file.empty() ? calibration + ": " + e.message : e.to_string());
     return kExitInput;
   }
+  if (quiet) return kExitSuccess;
   std::cout << "calib_app " << kVersion << ": rectified " << result.num_pairs << " pairs into " << out << " ("
             << (result.rectification.vertical ? "vertical" : "horizontal") << " rig)\n";
   if (options.pattern) {

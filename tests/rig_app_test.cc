@@ -380,6 +380,13 @@ TEST(RigAppTest, RectifiesTheStereoSampleBelowHalfAPixel) {
     EXPECT_TRUE(fs::exists(out + "/right/right14.jpg"));
     fs::remove_all(out);
   }
+  // -q: the same copies, nothing on stdout.
+  const std::string out = tmp.file("quiet");
+  const RunResult q = run_app(tmp, {"rectify", "--calibration", rig, "--images", "left=" + left, "--images",
+                                    "right=" + right, "--out", out, "-q"});
+  ASSERT_EQ(q.exit_code, 0) << q.err;
+  EXPECT_EQ(q.out, "");
+  EXPECT_TRUE(fs::exists(out + "/right/right14.jpg"));
 }
 
 TEST(RigAppTest, RectifiesAVerticalRig) {
