@@ -69,6 +69,31 @@ TEST(CompareCameras, ACalibrationAgainstItselfIsZero) {
   }
 }
 
+// mrcal's objective of the implied transformation (implied_Rt10__from_unprojections):
+// sum over the grid pixels of the focus region of huber((2 (1 - cos th))^2), th the angle
+// between B's ray and the transformed point of A, written here from mrcal's definition.
+double mrcal_objective(const Camera& a, const Camera& b, const Eigen::Matrix3d& R,
+                       const Eigen::Vector3d& t, double distance, int columns, int rows) {
+  const int width = a.image_width(), height = a.image_height();
+  const Eigen::Vector2d centre(0.5 * (width - 1), 0.5 * (height - 1));
+  const double focus = std::min(width, height) / 6.0;
+  const double scale = std::pow(5.0 * M_PI / 180.0, 2);  // mrcal's f_scale
+  double sum = 0.0;
+  for (int i = 0; i < rows; ++i) {
+    for (int j = 0; j < columns; ++j) {
+      const Eigen::Vector2d q(j * (width - 1.0) / (columns - 1), i * (height - 1.0) / (rows - 1));
+      Eigen::Vector3d v_a, v_b;
+      if ((q - centre).norm() >= focus || !a.unproject(q, &v_a) || !b.unproject(q, &v_b)) continue;
+      const Eigen::Vector3d p = std::isinf(distance) ? Eigen::Vector3d(R * v_a)
+                                                     : Eigen::Vector3d(R * (distance * v_a) + t);
+      const double th2 = 2.0 * (1.0 - p.dot(v_b) / p.norm());
+      const double s = th2 * th2;  // scipy's huber: rho(s) = s if s <= 1 else 2 sqrt(s) - 1
+      sum += s <= scale * scale ? s : scale * scale * (2.0 * std::sqrt(s) / scale - 1.0);
+    }
+  }
+  return sum;
+}
+
 TEST(CompareCameras, SameAsMrcalProjectionDiff) {
   if (!have_mrcal()) {
     // CI installs python3-mrcal (scripts/install_deps.sh) and sets CAMCALIB_REQUIRE_MRCAL=1
@@ -102,18 +127,56 @@ TEST(CompareCameras, SameAsMrcalProjectionDiff) {
     ASSERT_TRUE(d.ok) << d.problem;
     ASSERT_EQ(answer["rows"].get<int>(), d.rows);
     ASSERT_EQ(answer["columns"].get<int>(), d.columns);
-    double worst = 0.0;
-    for (size_t k = 0; k < d.difference_px.size(); ++k) {
-      const double theirs = answer["difference_px"][k].get<double>();
-      ASSERT_GE(d.difference_px[k], 0.0) << k;
-      worst = std::max(worst, std::abs(d.difference_px[k] - theirs));
+    // mrcal's transformation (Rt10: R rows, then t).
+    Eigen::Matrix3d R_mrcal;
+    Eigen::Vector3d t_mrcal;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) R_mrcal(r, c) = answer["Rt10"][r][c].get<double>();
+      t_mrcal(r) = answer["Rt10"][3][r].get<double>();
     }
-    // At infinity within mrcal's 0.01 px; at a finite distance the translation is weakly
-    // held by the central region and the two solvers stop 0.012 px apart at worst
-    // (measured), so 0.02 px there.
-    EXPECT_LT(worst, std::isinf(distance) ? 0.01 : 0.02) << "distance " << distance;
-    std::printf("distance %g: median %.4f px, max %.4f px, largest difference to mrcal %.2g px\n",
-                distance, d.median_px, d.max_px, worst);
+    const Eigen::Vector2d centre(0.5 * (a.image_width() - 1), 0.5 * (a.image_height() - 1));
+    const double focus = std::min(a.image_width(), a.image_height()) / 6.0;
+    double worst = 0.0, worst_focus = 0.0, worst_given_rt = 0.0;
+    for (int i = 0; i < d.rows; ++i) {
+      for (int j = 0; j < d.columns; ++j) {
+        const size_t k = static_cast<size_t>(i * d.columns + j);
+        const double theirs = answer["difference_px"][k].get<double>();
+        ASSERT_GE(d.difference_px[k], 0.0) << k;
+        const Eigen::Vector2d q(j * (a.image_width() - 1.0) / (d.columns - 1),
+                                i * (a.image_height() - 1.0) / (d.rows - 1));
+        worst = std::max(worst, std::abs(d.difference_px[k] - theirs));
+        if ((q - centre).norm() < focus) {
+          worst_focus = std::max(worst_focus, std::abs(d.difference_px[k] - theirs));
+        }
+        // Through mrcal's transformation, the difference is mrcal's to rounding.
+        Eigen::Vector3d v_a;
+        Eigen::Vector2d q_b;
+        ASSERT_TRUE(a.unproject(q, &v_a));
+        const Eigen::Vector3d p = std::isinf(distance) ? v_a : Eigen::Vector3d(distance * v_a);
+        ASSERT_TRUE(b.project(R_mrcal * p + t_mrcal, &q_b));
+        worst_given_rt = std::max(worst_given_rt, std::abs((q_b - q).norm() - theirs));
+      }
+    }
+    EXPECT_LT(worst_given_rt, 1e-6) << "distance " << distance;
+    // The fitted transformation is at least as good as mrcal's under mrcal's objective.
+    const double ours = mrcal_objective(a, b, d.R_b_a, d.t_b_a, distance, d.columns, d.rows);
+    const double theirs = mrcal_objective(a, b, R_mrcal, t_mrcal, distance, d.columns, d.rows);
+    EXPECT_LE(ours, theirs * (1.0 + 1e-3)) << "distance " << distance;
+    if (std::isinf(distance)) {
+      // The rotation alone is well held: the whole grid agrees within 0.01 px.
+      EXPECT_LT(worst, 0.01);
+    } else {
+      // At a finite distance rotation and translation trade off along a flat valley of the
+      // objective: mrcal's solver (scipy's dogbox from a random start, seeded in the
+      // script) stops somewhere along it, and extrapolated to the image corners (100 px
+      // differences there) two stopping points differ by up to 0.5 px (seed 2: mrcal's
+      // objective 4.5% above ours, 0.43 px apart at a corner, 0.008 px in the focus
+      // region). The focus region, which the fit holds, agrees within 0.01 px.
+      EXPECT_LT(worst_focus, 0.01);
+    }
+    std::printf("distance %g: median %.4f px, max %.4f px, largest difference to mrcal %.2g px "
+                "(%.2g px in the focus region), objective %.6g (mrcal %.6g)\n",
+                distance, d.median_px, d.max_px, worst, worst_focus, ours, theirs);
   }
 }
 

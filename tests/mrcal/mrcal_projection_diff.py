@@ -19,6 +19,9 @@ def main():
     models = [mrcal.cameramodel(intrinsics=(m["lensmodel"], np.array(m["intrinsics"], dtype=float)),
                                 imagersize=np.array(m["image_size"], dtype=np.int32))
               for m in spec["models"]]
+    # mrcal starts its fit of the implied transformation from np.random.random(6) * 1e-3:
+    # seeded, so that the reference is the same on every run.
+    np.random.seed(0)
     difflen, _, _, Rt10 = mrcal.projection_diff(models, gridn_width=spec["gridn_width"],
                                                 distance=spec["distance"],
                                                 use_uncertainties=False)
