@@ -1174,8 +1174,17 @@ void print_summary(const AppOptions& options, const InputViews& input,
         << " px at the image centre, median " << format("%.3g", uncertainty.median_px)
         << " px, max " << format("%.3g", uncertainty.max_px) << " px over the image\n";
   } else if (result.ok()) {
-    out << "Projection uncertainty: unavailable (no estimate of the pixel noise: "
-           "2 x points <= free parameters)\n";
+    // Say the reason that holds: the grid needs the image, the propagation the noise.
+    if (result.camera.image_width() <= 0 || result.camera.image_height() <= 0) {
+      out << "Projection uncertainty: unavailable (the image size is unknown: give "
+             "--image-size WxH)\n";
+    } else if (!(result.pixel_noise_px > 0.0)) {
+      out << "Projection uncertainty: unavailable (no estimate of the pixel noise: "
+             "2 x points <= free parameters)\n";
+    } else {
+      out << "Projection uncertainty: unavailable (the image centre does not unproject "
+             "through the camera, or the covariance is not available)\n";
+    }
   }
 
   // Views whose RMS stands out from the median are worth a look (a bad detection, a

@@ -191,6 +191,17 @@ TEST(CalibApp, JsonOnTheDataSetHasTheLibrarysNumbers) {
   EXPECT_TRUE(j["warnings"].is_array());
 }
 
+// Without --image-size a corner directory still calibrates, but there is no image to put
+// the uncertainty grid on: the summary says that, not that the noise is unknown.
+TEST(CalibApp, WithoutAnImageSizeTheUncertaintyLineSaysSo) {
+  TempDir tmp;
+  const RunResult run = run_app(tmp, {"--corners", kData, "--square", "25"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.out, HasSubstr("Projection uncertainty: unavailable (the image size is unknown: "
+                                 "give --image-size WxH)"));
+  EXPECT_THAT(run.out, Not(HasSubstr("2 x points <= free parameters")));
+}
+
 // One set of numbers: the summary, the JSON file and the report say the same counts
 // (all points, inliers, outliers) and the same two sigmas, in the same words.
 TEST(CalibApp, SummaryJsonAndReportSayTheSameCountsAndSigmas) {
