@@ -39,7 +39,7 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(src)
 if(CAMCALIB_BUILD_IO)
-  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco features2d)
   find_package(nlohmann_json 3 REQUIRED)
   # libjpeg and libpng, to decode JPEG and PNG images with error handlers of our own
   # (src/io/image_read.cc).

@@ -40,6 +40,7 @@
 #include "camcalib/calibrate.h"
 #include "camcalib/io/corner_io.h"
 #include "camcalib/io/charuco.h"
+#include "camcalib/io/circles.h"
 #include "camcalib/io/detect.h"
 #include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
@@ -126,6 +127,8 @@ struct AppOptions {
   std::uint64_t max_pixels = 100'000'000;  // --max-pixels.
   // --target charuco: the board (--pattern in squares, --marker, --dictionary).
   std::optional<CharucoBoard> charuco;
+  // --target circles / acircles: the grid (--pattern circles per row x rows).
+  std::optional<CircleGrid> circles;
   std::string save_corners_dir;
   std::string report_dir;
   double square = 1.0;
@@ -297,6 +300,21 @@ struct CalibrateFlags {
 template <typename Given>
 std::optional<std::string> parse_target(const CalibrateFlags& flags, const Given& given,
                                         AppOptions* options) {
+  if (flags.target == "circles" || flags.target == "acircles") {
+    for (const char* flag : {"--marker", "--dictionary"}) {
+      if (given(flag)) return std::string(flag) + " goes with --target charuco";
+    }
+    if (given("--detector")) return std::string("--detector goes with --target chessboard");
+    CircleGrid grid;
+    grid.cols = options->pattern.width;
+    grid.rows = options->pattern.height;
+    grid.asymmetric = flags.target == "acircles";
+    if (const std::optional<std::string> why = check_circle_grid(grid)) {
+      return "--target " + flags.target + ": " + *why;
+    }
+    options->circles = grid;
+    return std::nullopt;
+  }
   if (flags.target != "charuco") {
     for (const char* flag : {"--marker", "--dictionary"}) {
       if (given(flag)) return std::string(flag) + " goes with --target charuco";
@@ -341,7 +359,8 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
       ->group(input);
   app->add_option("--pattern", flags->pattern,
                   "With --images: inner corners of the chessboard per row and per column (a "
-                  "board of 10 x 7 squares is 9x6), each at least 3")
+                  "board of 10 x 7 squares is 9x6), each at least 3; squares with --target "
+                  "charuco, circles with circles and acircles")
       ->type_name("COLSxROWS")
       ->group(input)
       ->check([](const std::string& text) {
@@ -363,13 +382,16 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
                    : "'" + text + "' is not auto, sb or classic";
       });
   app->add_option("--target", flags->target,
-                  "With --images: the board, a chessboard (--pattern counts inner corners) "
-                  "or an OpenCV ChArUco board (--pattern counts squares, as "
-                  "cv::aruco::CharucoBoard does; needs --marker; partial views are used)")
-      ->type_name("chessboard|charuco")
+                  "With --images: the board, a chessboard (--pattern counts inner corners), "
+                  "an OpenCV ChArUco board (--pattern counts squares, as "
+                  "cv::aruco::CharucoBoard does; needs --marker; partial views are used), or "
+                  "a grid of circles as OpenCV's calibration sample (cv::findCirclesGrid; "
+                  "--pattern counts circles per row and rows, --square is the spacing): "
+                  "circles (symmetric) or acircles (asymmetric, 4x11 in OpenCV's sample)")
+      ->type_name("chessboard|charuco|circles|acircles")
       ->capture_default_str()
       ->group(input)
-      ->check(CLI::IsMember({"chessboard", "charuco"}));
+      ->check(CLI::IsMember({"chessboard", "charuco", "circles", "acircles"}));
   app->add_option("--marker", flags->marker,
                   "With --target charuco: the side of a marker, in the unit of --square "
                   "(smaller than it)")
@@ -1002,6 +1024,7 @@ InputViews load_image_views(const AppOptions& options) {
   detect_options.num_threads = options.threads;
   detect_options.max_pixels = options.max_pixels;
   detect_options.charuco = options.charuco;
+  detect_options.circles = options.circles;
   ProgressDisplay progress("detect", !options.quiet);
   detect_options.progress = [&](const DetectProgress& p) {
     progress.update(p, p.found ? "board found" : "no board");
@@ -1018,9 +1041,12 @@ InputViews load_image_views(const AppOptions& options) {
   input.image_files = std::move(found.files);
   input.image_width = found.image_width;
   input.image_height = found.image_height;
-  // A ChArUco board's views are partial, in the point format: no grid.
-  input.board_cols = options.charuco ? 0 : options.pattern.width;
-  input.board_rows = options.charuco ? 0 : options.pattern.height;
+  // A ChArUco board's views are partial, in the point format: no grid; nor is an
+  // asymmetric circle grid's (its corner files are in the point format too, and read back
+  // without one).
+  const bool point_format = options.charuco || (options.circles && options.circles->asymmetric);
+  input.board_cols = point_format ? 0 : options.pattern.width;
+  input.board_rows = point_format ? 0 : options.pattern.height;
   input.errors = std::move(found.errors);
   input.warnings = std::move(found.warnings);
   input.num_images = found.num_images;
@@ -1038,6 +1064,14 @@ InputViews load_image_views(const AppOptions& options) {
     line << "Detection: ChArUco board of " << options.pattern.width << " x " << options.pattern.height
          << " squares (" << options.charuco->dictionary << ") in " << input.corners.size() << " of "
          << found.num_images << " images, " << corners << " corners, " << format("%.2f s", found.seconds);
+    input.detection = line.str();
+    return input;
+  }
+  if (options.circles) {
+    line << "Detection: " << (options.circles->asymmetric ? "asymmetric" : "symmetric")
+         << " circle grids of " << options.pattern.width << " x " << options.pattern.height
+         << " circles in " << input.corners.size() << " of " << found.num_images << " images, "
+         << format("%.2f s", found.seconds);
     input.detection = line.str();
     return input;
   }
@@ -1101,6 +1135,13 @@ std::string hint_for(const AppOptions& options, const InputViews& input, Status 
   if (!options.from_images() || !pattern_suspect) return hint_for(status);
   const std::string pattern =
       std::to_string(options.pattern.width) + "x" + std::to_string(options.pattern.height);
+  if (options.circles) {
+    return std::to_string(input.num_without_board) + " of " + std::to_string(input.num_images) +
+           " images hold no " + (options.circles->asymmetric ? "asymmetric" : "symmetric") +
+           " circle grid of " + std::to_string(options.pattern.width) + " x " +
+           std::to_string(options.pattern.height) + " circles: check --pattern " + pattern +
+           " (circles per row x rows) and --target; otherwise " + hint_for(status);
+  }
   return std::to_string(input.num_without_board) + " of " + std::to_string(input.num_images) +
          " images hold no chessboard of " + std::to_string(options.pattern.width) + " x " +
          std::to_string(options.pattern.height) + " inner corners: check --pattern " + pattern +
@@ -1129,10 +1170,13 @@ void print_summary(const AppOptions& options, const InputViews& input,
     }
   }
   out << "Board: "
-      << (input.board_cols > 0 ? std::to_string(input.board_cols) + " x " +
-                                     std::to_string(input.board_rows) + " inner corners"
-                               : std::string("grid size unknown (point-format corner files)"))
-      << ", square "
+      << (options.circles ? std::string(options.circles->asymmetric ? "asymmetric" : "symmetric") +
+                                " circle grid of " + std::to_string(options.pattern.width) +
+                                " x " + std::to_string(options.pattern.height) + " circles"
+          : input.board_cols > 0 ? std::to_string(input.board_cols) + " x " +
+                                       std::to_string(input.board_rows) + " inner corners"
+                                 : std::string("grid size unknown (point-format corner files)"))
+      << (options.circles ? ", spacing " : ", square ")
       << (options.square_given ? format("%g", options.square)
                                : std::string("1 (squares: --square not given, so tvec is in squares)"))
       << "\n";
@@ -1345,14 +1389,22 @@ int run_board(int argc, char** argv) {
   app.formatter(std::make_shared<HelpFormatter>());
   std::string target = "chessboard", pattern_text, dictionary = "DICT_5X5_100", out;
   double square_mm = 30.0, marker_mm = 0.0, margin_squares = 1.0, dpi = 300.0;
-  app.add_option("--target", target, "chessboard or charuco")
+  app.add_option("--target", target,
+                 "chessboard, charuco, circles (a symmetric grid of circles) or acircles "
+                 "(asymmetric), as calib_app --target")
       ->capture_default_str()
-      ->check(CLI::IsMember({"chessboard", "charuco"}));
+      ->check(CLI::IsMember({"chessboard", "charuco", "circles", "acircles"}));
   app.add_option("--pattern", pattern_text,
                  "Required. chessboard: inner corners COLSxROWS (9x6: 10 x 7 squares); "
-                 "charuco: squares COLSxROWS (11x8), as cv::aruco::CharucoBoard counts them")
+                 "charuco: squares COLSxROWS (11x8), as cv::aruco::CharucoBoard counts them; "
+                 "circles, acircles: circles per row x rows (OpenCV's acircles sample: 4x11)")
       ->required();
-  app.add_option("--square", square_mm, "Side of a square, millimetres")->capture_default_str()->check(CLI::Range(1.0, 1000.0));
+  app.add_option("--square", square_mm,
+                 "Side of a square, millimetres; circles, acircles: the spacing (the distance "
+                 "between rows; circles of a row are 1 (circles) or 2 (acircles) spacings "
+                 "apart), circles of 0.4 spacings across")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1000.0));
   app.add_option("--marker", marker_mm, "charuco: side of a marker, millimetres (required)");
   app.add_option("--dictionary", dictionary, "charuco: the markers' cv::aruco dictionary")->capture_default_str();
   app.add_option("--margin", margin_squares, "White margin on each side, in squares")->capture_default_str()->check(CLI::Range(0.0, 10.0));
@@ -1392,6 +1444,25 @@ int run_board(int argc, char** argv) {
     picture = draw_charuco_board(board, px, margin);
     what = "ChArUco board of " + std::to_string(pattern.width) + " x " + std::to_string(pattern.height) +
            " squares (" + dictionary + ")";
+  } else if (target == "circles" || target == "acircles") {
+    if (marker_mm != 0.0) {
+      print_error("--marker goes with --target charuco");
+      return kExitUsage;
+    }
+    CircleGrid grid;
+    grid.cols = pattern.width;
+    grid.rows = pattern.height;
+    grid.asymmetric = target == "acircles";
+    if (const std::optional<std::string> why = check_circle_grid(grid)) {
+      print_error("--target " + target + ": " + *why);
+      return kExitUsage;
+    }
+    // The outer circles' centres lie 1 + --margin spacings inside the picture's edge, as a
+    // chessboard's outer corners lie one square and the margin inside it.
+    picture = draw_circle_grid(grid, px, static_cast<int>(std::lround((1.0 + margin_squares) * px)));
+    what = std::string(grid.asymmetric ? "asymmetric" : "symmetric") + " circle grid of " +
+           std::to_string(pattern.width) + " x " + std::to_string(pattern.height) +
+           " circles (--target " + target + ")";
   } else {
     if (marker_mm != 0.0) {
       print_error("--marker goes with --target charuco");
@@ -1423,7 +1494,13 @@ int run_board(int argc, char** argv) {
     }
     asked += ", or measure the print";
   }
-  std::cout << "Wrote " << out << ": " << what << ", squares of " << printed << " mm (" << px
+  const bool circles = target == "circles" || target == "acircles";
+  if (circles) {
+    // The spacing, and the circles' diameter, as printed.
+    what += ", circles of " + format("%.6g", 2.0 * CircleGrid().radius * printed_mm) + " mm across";
+  }
+  std::cout << "Wrote " << out << ": " << what << (circles ? ", spacing " : ", squares of ")
+            << printed << " mm (" << px
             << " px at " << format("%g", dpi) << " dpi" << asked << "), " << picture.cols << " x "
             << picture.rows << " px = " << format("%.1f", picture.cols / dpi * 25.4) << " x "
             << format("%.1f", picture.rows / dpi * 25.4) << " mm; print at 100% (no scaling)\n";

@@ -96,6 +96,12 @@ if(CAMCALIB_BUILD_IO)
                       LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
     target_compile_definitions(charuco_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
     add_dependencies(charuco_test calib_app)
+    # Circle grids (issue 12): detection accuracy and calibration on rendered images,
+    # calib_app --target circles / acircles and calib_app board.
+    camcalib_add_test(circles_test SOURCES circles_test.cc
+                      LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+    target_compile_definitions(circles_test PRIVATE CALIB_APP_PATH="$<TARGET_FILE:calib_app>")
+    add_dependencies(circles_test calib_app)
   endif()
 endif()
 

@@ -9,6 +9,7 @@ add_library(camcalib_io
   file_util.cc
   detect.cc
   charuco.cc
+  circles.cc
   undistort.cc
   image_codecs.cc
   image_read.cc
@@ -27,6 +28,7 @@ target_include_directories(camcalib_io PUBLIC
 # the dynamic loader map ~115 more libraries at every start of calib_app (0.2 s).
 target_link_libraries(camcalib_io
   PUBLIC camcalib::camcalib opencv_core opencv_imgproc opencv_calib3d ${CMAKE_DL_LIBS}
-  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> JPEG::JPEG PNG::PNG opencv_aruco)
+  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> JPEG::JPEG PNG::PNG opencv_aruco
+          opencv_features2d)
 target_compile_options(camcalib_io PRIVATE ${CAMCALIB_WARNINGS})
 set_target_properties(camcalib_io PROPERTIES EXPORT_NAME io VERSION ${PROJECT_VERSION})

@@ -25,6 +25,7 @@
 #include <opencv2/imgcodecs.hpp>  // The IMREAD_* flags; the functions via image_codecs.h.
 
 #include "camcalib/io/charuco.h"
+#include "camcalib/io/circles.h"
 #include "file_util.h"
 #include "image_codecs.h"
 #include "image_read.h"
@@ -47,6 +48,12 @@ constexpr int kClassicFlags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMAL
 
 std::string pattern_text(cv::Size pattern) {
   return std::to_string(pattern.width) + " x " + std::to_string(pattern.height);
+}
+
+// "asymmetric circle grid of 4 x 11 circles".
+std::string circle_grid_text(const CircleGrid& grid) {
+  return std::string(grid.asymmetric ? "asymmetric" : "symmetric") + " circle grid of " +
+         pattern_text(cv::Size(grid.cols, grid.rows)) + " circles";
 }
 
 // 8-bit grey view of `image` (no copy when it already is one). False if unsupported.
@@ -197,7 +204,9 @@ ImageOutcome process_image(const std::string& path, const std::string& name, cv:
     }
     return outcome;
   }
-  if (detect_chessboard(gray, pattern, &outcome.corners, options)) {
+  const bool found = options.circles ? detect_circle_grid(gray, *options.circles, &outcome.corners)
+                                     : detect_chessboard(gray, pattern, &outcome.corners, options);
+  if (found) {
     outcome.corners.name = name;
     outcome.state = ImageOutcome::kFound;
     if (options.verify) {
@@ -320,8 +329,15 @@ std::optional<std::string> check_detection(const DetectedCorners& c, double tole
   const auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() * b.y() - a.y() * b.x();
   };
+  // A circle grid's points are circles; an asymmetric one's board points are its own.
+  const std::string point = c.circles ? "circle" : "corner";
+  const bool own_board_points = c.board_points.size() == c.pixels.size();
+  const auto board_at = [&](int r, int k) -> Eigen::Vector2d {
+    return own_board_points ? c.board_points[static_cast<std::size_t>(r) * cols + k]
+                            : Eigen::Vector2d(k, r);
+  };
   for (const Eigen::Vector2d& p : c.pixels) {
-    if (!p.allFinite()) return std::string("a corner is not a finite pixel");
+    if (!p.allFinite()) return "a " + point + " is not a finite pixel";
   }
   // Grid order: every cell convex and turning as cell (0, 0) does.
   double sense = 0.0;
@@ -332,7 +348,7 @@ std::optional<std::string> check_detection(const DetectedCorners& c, double tole
         const double turn = cross(q[(e + 1) % 4] - q[e], q[(e + 2) % 4] - q[(e + 1) % 4]);
         if (sense == 0.0) sense = turn > 0.0 ? 1.0 : -1.0;
         if (!(turn * sense > 0.0)) {
-          return "the corners are not in grid order: the cell between corners (row " +
+          return "the " + point + "s are not in grid order: the cell between " + point + "s (row " +
                  std::to_string(r) + ", col " + std::to_string(k) + ") and (row " +
                  std::to_string(r + 1) + ", col " + std::to_string(k + 1) +
                  ") is folded or not convex";
@@ -355,7 +371,7 @@ std::optional<std::string> check_detection(const DetectedCorners& c, double tole
       for (int rr = r0; rr < r0 + 3; ++rr) {
         for (int kk = k0; kk < k0 + 3; ++kk) {
           if (rr == r && kk == k) continue;
-          board.emplace_back(kk - k, rr - r);
+          board.push_back(board_at(rr, kk) - board_at(r, k));
           pixels.push_back(at(rr, kk));
         }
       }
@@ -377,9 +393,9 @@ std::optional<std::string> check_detection(const DetectedCorners& c, double tole
         worst_excess = distance - tolerance;
         char text[160];
         std::snprintf(text, sizeof text,
-                      "corner (row %d, col %d) is %.2g px from where its neighbours put it "
+                      "%s (row %d, col %d) is %.2g px from where its neighbours put it "
                       "(tolerance %.2g px)",
-                      r, k, distance, tolerance);
+                      point.c_str(), r, k, distance, tolerance);
         worst = text;
       }
     }
@@ -565,7 +581,21 @@ class DetectRun {
 
   DetectDirResult& result() { return result_; }
 
-  bool check_arguments(const std::string& source, cv::Size pattern, double square) {
+  bool check_arguments(const std::string& source, cv::Size pattern, double square,
+                       const DetectOptions& options) {
+    if (options.circles) {
+      if (const std::optional<std::string> why = check_circle_grid(*options.circles)) {
+        result_.errors.push_back({source, 0, *why});
+        return false;
+      }
+      if (pattern != cv::Size(options.circles->cols, options.circles->rows)) {
+        result_.errors.push_back({source, 0, "the pattern " + pattern_text(pattern) +
+                                                 " is not the circle grid's " +
+                                                 pattern_text(cv::Size(options.circles->cols,
+                                                                       options.circles->rows))});
+        return false;
+      }
+    }
     if (pattern.width < 3 || pattern.height < 3) {
       result_.errors.push_back({source, 0, "the pattern " + pattern_text(pattern) +
                                                " is too small: a chessboard needs at least 3 "
@@ -637,21 +667,26 @@ class DetectRun {
       }
       if (o.state == ImageOutcome::kRejected) {
         ++result.num_rejected;
-        result.warnings.push_back({paths[i], 0,
-                                   "the " + std::string(detector_name(o.corners.detector)) +
-                                       " detector's board fails the check: " + o.error +
-                                       "; skipped"});
+        result.warnings.push_back(
+            {paths[i], 0,
+             (options.circles ? std::string("the circle grid fails the check: ")
+                              : "the " + std::string(detector_name(o.corners.detector)) +
+                                    " detector's board fails the check: ") +
+                 o.error + "; skipped"});
         continue;
       }
       if (o.state == ImageOutcome::kNoBoard) {
         ++result.num_without_board;
-        result.warnings.push_back(
-            {paths[i], 0,
-             options.charuco ? "no corners of the ChArUco board of " + pattern_text(pattern) +
-                                   " squares found (at least " +
-                                   std::to_string(options.charuco->min_corners) + "); skipped"
-                             : "no complete chessboard of " + pattern_text(pattern) +
-                                   " inner corners found; skipped"});
+        std::string why;
+        if (options.charuco) {
+          why = "no corners of the ChArUco board of " + pattern_text(pattern) +
+                " squares found (at least " + std::to_string(options.charuco->min_corners) + ")";
+        } else if (options.circles) {
+          why = "no complete " + circle_grid_text(*options.circles) + " found";
+        } else {
+          why = "no complete chessboard of " + pattern_text(pattern) + " inner corners found";
+        }
+        result.warnings.push_back({paths[i], 0, why + "; skipped"});
         continue;
       }
       result.views.push_back(to_view(o.corners, square));
@@ -671,6 +706,14 @@ class DetectRun {
                                    pattern_text(pattern) + " squares (" +
                                    options.charuco->dictionary + "): check --pattern, "
                                    "--marker and --dictionary"});
+    } else if (result.errors.empty() && result.views.empty() && options.circles) {
+      result.errors.push_back(
+          {source, 0,
+           "no image holds a complete " + circle_grid_text(*options.circles) +
+               (result.num_rejected > 0 ? " that passes the check" : "") +
+               ": check --pattern (circles per row x rows, as cv::findCirclesGrid counts "
+               "them: OpenCV's asymmetric sample is 4x11) and --target (circles: symmetric, "
+               "acircles: asymmetric)"});
     } else if (result.errors.empty() && result.views.empty()) {
       result.errors.push_back(
           {source, 0,
@@ -694,7 +737,7 @@ DetectDirResult detect_corners_in_dir(const std::string& dir, cv::Size pattern, 
                                       const DetectOptions& options) {
   DetectRun run;
   DetectDirResult& result = run.result();
-  if (!run.check_arguments(dir, pattern, square)) return run.finish();
+  if (!run.check_arguments(dir, pattern, square, options)) return run.finish();
 
   // List the directory; filesystem errors come back as codes, never exceptions.
   std::vector<std::string> names;
@@ -744,7 +787,7 @@ DetectDirResult detect_corners_in_files(const std::vector<std::string>& paths,
                                         double square, const DetectOptions& options) {
   DetectRun run;
   DetectDirResult& result = run.result();
-  if (!run.check_arguments(source, pattern, square)) return run.finish();
+  if (!run.check_arguments(source, pattern, square, options)) return run.finish();
   if (paths.empty()) {
     result.errors.push_back({source, 0, "no image files given"});
     return run.finish();

@@ -79,7 +79,26 @@ struct CharucoBoard {
   int min_corners = 6;
 };
 
+/// A grid of circles as OpenCV's calibration sample and cv::findCirclesGrid define it
+/// (circles.h): `cols` x `rows` circles (OpenCV's patternSize), dark on white. Symmetric:
+/// circle (row i, col j) at board point (j, i) spacings; asymmetric (OpenCV's
+/// "acircles"): at (2 j + i % 2, i), every other row shifted by one spacing, so that the
+/// circles of a row are two spacings apart.
+struct CircleGrid {
+  int cols = 4;
+  int rows = 11;
+  bool asymmetric = true;
+  /// The circles' radius in spacings, for draw_circle_grid() only (the detector does not
+  /// need it): 0.2, as OpenCV's pattern generator (doc/pattern_tools/gen_pattern.py,
+  /// radius_rate 5) draws them.
+  double radius = 0.2;
+};
+
 struct DetectOptions {
+  /// Detect this circle grid (circles.h: detect_circle_grid()) instead of a chessboard;
+  /// the pattern of detect_corners_in_dir() must then be its (cols, rows). Verified by
+  /// check_detection() as chessboards are.
+  std::optional<CircleGrid> circles;
   /// Detect this ChArUco board (charuco.h: detect_charuco(), partial views) instead of a
   /// chessboard; the pattern of detect_corners_in_dir() is then its squares, and the
   /// views are not checked by check_detection() (they have no full grid).
@@ -132,6 +151,10 @@ struct DetectedCorners {
   /// a chessboard, whose board points follow from rows and cols.
   std::vector<int> ids;
   std::vector<Eigen::Vector2d> board_points;
+  /// A circle grid (circles.h): `pixels` are the circles' centres, in grid order as for a
+  /// chessboard. An asymmetric grid also fills `board_points` (in spacings), whose
+  /// geometry is not (col, row), so that its corner files are in the point format.
+  bool circles = false;
 };
 
 /// True when a chessboard of `pattern` = (cols, rows) inner corners looks the same turned
@@ -142,13 +165,16 @@ struct DetectedCorners {
 /// the frame. A square pattern (rows == cols) is also ambiguous by 90 degrees.
 bool pattern_is_ambiguous(cv::Size pattern);
 
-/// Checks that a detection is a chessboard seen through a smooth lens, in grid order:
+/// Checks that a detection is a chessboard (or a circle grid) seen through a smooth lens,
+/// in grid order:
 ///   - every cell (r, c)-(r, c+1)-(r+1, c+1)-(r+1, c) is a convex quadrilateral turning the
 ///     same way as cell (0, 0): the numbering runs along the rows and columns, unfolded;
 ///   - every corner lies within `tolerance_px` + `tolerance_squares` x the local square
 ///     size (its mean distance to its grid neighbours) of where the homography fitted to
 ///     its 8 neighbours in the 3 x 3 window around it (shifted inward on the board's
-///     border) puts it. Any smooth distortion is locally a homography plus a small
+///     border) puts it (the neighbours at their board points: (col, row), or `board_points`
+///     where a detection has them for its rows x cols grid, an asymmetric circle grid).
+///     Any smooth distortion is locally a homography plus a small
 ///     curvature, so this accepts radial, tangential and fisheye distortion alike
 ///     (tests/render_calibration_test.cc: every view up to 190 degrees passes) and
 ///     rejects a corner that is off its neighbours' grid by more than a fraction of a

@@ -1,0 +1,174 @@
+// Circle-grid detection and pictures; see camcalib/io/circles.h.
+#include "camcalib/io/circles.h"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <utility>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace camcalib {
+namespace {
+
+bool to_gray(const cv::Mat& image, cv::Mat* gray) {
+  if (image.empty() || image.dims != 2 || image.depth() != CV_8U) return false;
+  switch (image.channels()) {
+    case 1: *gray = image; return true;
+    case 3: cv::cvtColor(image, *gray, cv::COLOR_BGR2GRAY); return true;
+    case 4: cv::cvtColor(image, *gray, cv::COLOR_BGRA2GRAY); return true;
+    default: return false;
+  }
+}
+
+// OpenCV's default largest blob, in pixels: enough for circles of up to 40 px radius.
+constexpr double kDefaultMaxBlobArea = 5000.0;
+
+void reverse_rows(DetectedCorners* c) {
+  for (int r = 0; r < c->rows / 2; ++r) {
+    std::swap_ranges(c->pixels.begin() + r * c->cols, c->pixels.begin() + (r + 1) * c->cols,
+                     c->pixels.begin() + (c->rows - 1 - r) * c->cols);
+  }
+}
+
+}  // namespace
+
+const char* circle_grid_name(const CircleGrid& grid) {
+  return grid.asymmetric ? "acircles" : "circles";
+}
+
+std::optional<std::string> check_circle_grid(const CircleGrid& grid) {
+  if (grid.cols < 3 || grid.rows < 3 || grid.cols > 200 || grid.rows > 200) {
+    return "a circle grid needs 3 to 200 circles along each side, not " +
+           std::to_string(grid.cols) + " x " + std::to_string(grid.rows);
+  }
+  if (!(grid.radius > 0.0 && grid.radius < 0.5)) {
+    return std::string("the circles' radius must be between 0 and half the spacing");
+  }
+  return std::nullopt;
+}
+
+Eigen::Vector2d circle_grid_point(const CircleGrid& grid, int row, int col) {
+  // OpenCV's samples/cpp/calibration.cpp, calcBoardCornerPositions().
+  return grid.asymmetric ? Eigen::Vector2d(2 * col + row % 2, row) : Eigen::Vector2d(col, row);
+}
+
+bool detect_circle_grid(const cv::Mat& image, const CircleGrid& grid, DetectedCorners* out) {
+  if (out == nullptr || check_circle_grid(grid)) return false;
+  try {
+    cv::Mat gray;
+    if (!to_gray(image, &gray)) return false;
+    cv::SimpleBlobDetector::Params params;  // OpenCV's defaults: dark, convex, round blobs
+    // A circle takes at most the image's area shared among the circles (a grid filling the
+    // whole image with circles touching).
+    params.maxArea = static_cast<float>(std::max(
+        kDefaultMaxBlobArea, static_cast<double>(gray.total()) / (grid.cols * grid.rows)));
+    const cv::Ptr<cv::SimpleBlobDetector> blobs = cv::SimpleBlobDetector::create(params);
+    const std::size_t count = static_cast<std::size_t>(grid.cols) * grid.rows;
+    std::vector<cv::Point2f> centres;
+    const int flags = grid.asymmetric ? cv::CALIB_CB_ASYMMETRIC_GRID : cv::CALIB_CB_SYMMETRIC_GRID;
+    if (!cv::findCirclesGrid(gray, cv::Size(grid.cols, grid.rows), centres, flags, blobs)) {
+      // OpenCV's symmetric finder looks for the pattern's rows along the image's longer
+      // extent of the grid, and misses a grid turned by about 90 degrees (7 x 5 circles
+      // seen 5 wide and 7 tall). A symmetric grid of cols x rows is one of rows x cols
+      // turned: find that, and transpose its numbering back.
+      std::vector<cv::Point2f> transposed;
+      if (grid.asymmetric || grid.cols == grid.rows ||
+          !cv::findCirclesGrid(gray, cv::Size(grid.rows, grid.cols), transposed, flags, blobs) ||
+          transposed.size() != count) {
+        return false;
+      }
+      centres.resize(count);
+      for (int r = 0; r < grid.rows; ++r) {
+        for (int k = 0; k < grid.cols; ++k) centres[r * grid.cols + k] = transposed[k * grid.rows + r];
+      }
+    }
+    if (centres.size() != count) return false;
+    DetectedCorners result;
+    result.rows = grid.rows;
+    result.cols = grid.cols;
+    result.circles = true;
+    result.detector = ChessboardDetector::kAuto;
+    for (const cv::Point2f& p : centres) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y)) return false;
+      result.pixels.emplace_back(p.x, p.y);
+    }
+    // Handedness (columns clockwise from rows in the image), where turning the numbering
+    // over is a symmetry of the grid: always for a symmetric one, for an asymmetric one
+    // when its rows are odd (row i and row rows - 1 - i are then shifted alike).
+    const auto at = [&result](int row, int col) { return result.pixels[row * result.cols + col]; };
+    const Eigen::Vector2d along_row = at(0, grid.cols - 1) - at(0, 0);
+    const Eigen::Vector2d along_col = at(grid.rows - 1, 0) - at(0, 0);
+    const bool left_handed = along_row.x() * along_col.y() - along_row.y() * along_col.x() < 0.0;
+    if (left_handed && (!grid.asymmetric || grid.rows % 2 == 1)) {
+      reverse_rows(&result);
+      result.reoriented = true;
+    }
+    result.origin_fixed = grid.asymmetric && grid.rows % 2 == 1;
+    if (grid.asymmetric) {
+      for (int r = 0; r < grid.rows; ++r) {
+        for (int k = 0; k < grid.cols; ++k) result.board_points.push_back(circle_grid_point(grid, r, k));
+      }
+    }
+    result.name = std::move(out->name);
+    *out = std::move(result);
+    return true;
+  } catch (const std::exception&) {
+    // cv::Exception from a malformed image; an allocation failure.
+    return false;
+  }
+}
+
+cv::Mat draw_circle_grid(const CircleGrid& grid, int px_per_spacing, int margin_px) {
+  if (check_circle_grid(grid) || px_per_spacing < 4 || px_per_spacing > 100000) return cv::Mat();
+  const double px = px_per_spacing;
+  const double radius = grid.radius * px;
+  if (margin_px < radius || margin_px > 1000000) return cv::Mat();
+  const int extent_x = grid.asymmetric ? 2 * (grid.cols - 1) + 1 : grid.cols - 1;
+  const double width = static_cast<double>(extent_x) * px + 2.0 * margin_px;
+  const double height = static_cast<double>(grid.rows - 1) * px + 2.0 * margin_px;
+  if (width * height > 1e9) return cv::Mat();
+  cv::Mat picture(static_cast<int>(height), static_cast<int>(width), CV_8UC1, cv::Scalar(255));
+  // Each circle darkens the pixels it covers, by area: pixels wholly inside are black,
+  // those on its edge take the fraction of 8 x 8 samples inside.
+  constexpr int kSamples = 8;
+  for (int r = 0; r < grid.rows; ++r) {
+    for (int k = 0; k < grid.cols; ++k) {
+      const Eigen::Vector2d centre =
+          Eigen::Vector2d::Constant(margin_px) + px * circle_grid_point(grid, r, k);
+      const int u0 = std::max(0, static_cast<int>(std::floor(centre.x() - radius)) - 1);
+      const int u1 = std::min(picture.cols - 1, static_cast<int>(std::ceil(centre.x() + radius)) + 1);
+      const int v0 = std::max(0, static_cast<int>(std::floor(centre.y() - radius)) - 1);
+      const int v1 = std::min(picture.rows - 1, static_cast<int>(std::ceil(centre.y() + radius)) + 1);
+      for (int v = v0; v <= v1; ++v) {
+        unsigned char* row = picture.ptr<unsigned char>(v);
+        for (int u = u0; u <= u1; ++u) {
+          // The pixel's centre, and its distance from the circle's edge.
+          const double du = u + 0.5 - centre.x(), dv = v + 0.5 - centre.y();
+          const double d = std::hypot(du, dv);
+          if (d <= radius - 0.75) {
+            row[u] = 0;
+            continue;
+          }
+          if (d >= radius + 0.75) continue;
+          int inside = 0;
+          for (int i = 0; i < kSamples; ++i) {
+            for (int j = 0; j < kSamples; ++j) {
+              const double su = du - 0.5 + (j + 0.5) / kSamples;
+              const double sv = dv - 0.5 + (i + 0.5) / kSamples;
+              inside += su * su + sv * sv <= radius * radius;
+            }
+          }
+          row[u] = static_cast<unsigned char>(
+              std::lround(255.0 * (1.0 - static_cast<double>(inside) / (kSamples * kSamples))));
+        }
+      }
+    }
+  }
+  return picture;
+}
+
+}  // namespace camcalib
