@@ -316,6 +316,7 @@ TEST(circles, DrawnGridsAreDetectedWhereDrawn) {
         worst = std::max(worst, (best - expected).norm());
       }
     }
+    std::printf("%s: drawn centres found within %.4f px\n", circle_grid_name(g), worst);
     // Measured: 0.000 px (the centroid of an anti-aliased disc, exactly in the plane).
     EXPECT_LT(worst, 0.02) << circle_grid_name(g);
   }
