@@ -2,24 +2,38 @@
 // corners, per resolution: boards found, time per image on one core, and the corners' RMS
 // error, bias (the length of the mean error vector) and largest error against the truth.
 //
-//   detect_bench [--sb-12mp] [--write DIR]
+//   detect_bench [--sb-12mp] [--sweep-window] [--write DIR] [--mrgingham]
 //                                (--sweep-window: the auto detector with refinement
 //                                 windows of 0.1 to 0.4 of the corner spacing;
 //                                 --sb-12mp: also the sector-based detector at 12
 //                                 megapixels, minutes; DIR: the rendered images as PNG, DIR/WxH/viewN.png, and
 //                                 the true corners as point files, for calib_app and
-//                                 mrgingham on the same images)
+//                                 mrgingham on the same images;
+//                                 --mrgingham: a board of 10 x 10 inner corners, which
+//                                 mrgingham needs, and mrgingham (Debian's mrgingham,
+//                                 on PATH) run on the PNGs beside the other detectors)
 //
 // The camera: pinhole-radtan, fx = fy = 0.9 x width (58 degrees across), k1 = -0.25,
 // k2 = 0.08, the principal point at the centre; a board of 9 x 6 inner corners filling
 // about half the image width in 4 poses tilted by up to 25 degrees; rendered by
 // tests/support/render.h (2 x 2 supersampling below 4 megapixels, none above; Gaussian
 // blur of 1 px, noise of 2 grey levels). One OpenCV thread.
+//
+// mrgingham reads its images from files: its time is that of one `mrgingham --jobs 1
+// --gridn 10` process over the 4 PNGs of a resolution (wall clock, divided by 4), so it
+// includes starting the process and decoding the PNGs, which the other detectors' times do
+// not; the "decode" row gives cv::imread's time per PNG for comparison. Its corners are in
+// mrcal's convention (the centre of the top-left pixel at (0, 0), as OpenCV's and
+// camcalib's) and come in its own order, renumbered to the truth's as for the others.
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -70,19 +84,87 @@ std::vector<SE3> make_poses(const testing::Chessboard& board) {
   return poses;
 }
 
+void add(Stats* stats, const std::vector<Eigen::Vector2d>& detected,
+         const testing::RenderedView& view, const testing::Chessboard& board) {
+  ++stats->found;
+  std::vector<Eigen::Vector2d> aligned;
+  testing::align_to_truth(detected, view.corners, board.rows, board.cols, &aligned);
+  for (std::size_t k = 0; k < aligned.size(); ++k) {
+    const Eigen::Vector2d e = aligned[k] - view.corners[k];
+    stats->ssr += e.squaredNorm();
+    stats->sum += e;
+    stats->worst = std::max(stats->worst, e.norm());
+    ++stats->corners;
+  }
+}
+
+void print_row(cv::Size size, const std::string& name, const Stats& stats) {
+  const double n = std::max(1, stats.corners);
+  std::printf("| %d x %d | %s | %d of %d | %.3f | %.4f | %.4f | %.3f |\n", size.width,
+              size.height, name.c_str(), stats.found, stats.tried,
+              stats.seconds / std::max(1, stats.tried), std::sqrt(stats.ssr / n),
+              (stats.sum / n).norm(), stats.worst);
+  std::fflush(stdout);
+}
+
+// Runs `mrgingham --jobs 1 --gridn N` on `files` and reads its corners: one list per file
+// (empty where it found no board), in its order. False when it cannot be run.
+bool run_mrgingham(const std::vector<std::string>& files, int gridn,
+                   std::vector<std::vector<Eigen::Vector2d>>* corners, double* seconds,
+                   std::map<int, int>* levels) {
+  std::string command = "mrgingham --jobs 1 --gridn " + std::to_string(gridn);
+  for (const std::string& f : files) command += " '" + f + "'";
+  const auto start = std::chrono::steady_clock::now();
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return false;
+  std::map<std::string, std::vector<Eigen::Vector2d>> by_file;
+  char line[4096];
+  while (std::fgets(line, sizeof line, pipe) != nullptr) {
+    if (line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::string name, x, y;
+    int level = -1;
+    if (!(fields >> name >> x >> y) || x == "-") continue;
+    by_file[name].emplace_back(std::stod(x), std::stod(y));
+    if (fields >> level) ++(*levels)[level];
+  }
+  const int status = ::pclose(pipe);
+  *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (status != 0) return false;
+  corners->clear();
+  for (const std::string& f : files) corners->push_back(by_file[f]);
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string write_dir;
   bool full_sb = false;
+  bool mrgingham = false;
+  bool temporary_dir = false;  // write_dir made here for mrgingham, removed at the end
   std::vector<double> fractions = {0.4};
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--write" && i + 1 < argc) write_dir = argv[++i];
     if (std::string(argv[i]) == "--sb-12mp") full_sb = true;
     if (std::string(argv[i]) == "--sweep-window") fractions = {0.1, 0.2, 0.3, 0.4};
+    if (std::string(argv[i]) == "--mrgingham") mrgingham = true;
   }
   cv::setNumThreads(1);
-  const testing::Chessboard board;  // 9 x 6 inner corners, square 1
+  testing::Chessboard board;  // 9 x 6 inner corners, square 1
+  if (mrgingham) {
+    // mrgingham finds square boards only (--gridn, 10 by default).
+    board.rows = board.cols = 10;
+    if (write_dir.empty()) {
+      char dir[] = "/tmp/detect_bench_XXXXXX";
+      if (::mkdtemp(dir) == nullptr) {
+        std::fprintf(stderr, "detect_bench: cannot create a temporary directory\n");
+        return 1;
+      }
+      write_dir = dir;
+      temporary_dir = true;
+    }
+  }
   const cv::Size pattern(board.cols, board.rows);
   const std::vector<SE3> poses = make_poses(board);
   const std::vector<cv::Size> sizes = {{640, 480}, {1920, 1440}, {4000, 3000}};
@@ -140,27 +222,46 @@ int main(int argc, char** argv) {
         const auto start = std::chrono::steady_clock::now();
         const bool ok = detect_chessboard(view.image, pattern, &found, options);
         stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        if (!ok) continue;
-        ++stats.found;
-        std::vector<Eigen::Vector2d> aligned;
-        testing::align_to_truth(found.pixels, view.corners, board.rows, board.cols, &aligned);
-        for (std::size_t k = 0; k < aligned.size(); ++k) {
-          const Eigen::Vector2d e = aligned[k] - view.corners[k];
-          stats.ssr += e.squaredNorm();
-          stats.sum += e;
-          stats.worst = std::max(stats.worst, e.norm());
-          ++stats.corners;
-        }
+        if (ok) add(&stats, found.pixels, view, board);
       }
-      const double n = std::max(1, stats.corners);
       std::string name = detector_name(detector);
       if (fractions.size() > 1 && detector == ChessboardDetector::kAuto) name += " (window " + std::to_string(fraction).substr(0, 3) + ")";
-      std::printf("| %d x %d | %s | %d of %d | %.3f | %.4f | %.4f | %.3f |\n", size.width,
-                  size.height, name.c_str(), stats.found, stats.tried,
-                  stats.seconds / stats.tried, std::sqrt(stats.ssr / n), (stats.sum / n).norm(),
-                  stats.worst);
-      std::fflush(stdout);
+      print_row(size, name, stats);
+    }
+    if (mrgingham) {
+      const std::string dir =
+          write_dir + "/" + std::to_string(size.width) + "x" + std::to_string(size.height);
+      std::vector<std::string> files;
+      Stats decode;
+      for (std::size_t v = 0; v < views.size(); ++v) {
+        files.push_back(dir + "/view" + std::to_string(v) + ".png");
+        const auto start = std::chrono::steady_clock::now();
+        const cv::Mat read = cv::imread(files.back(), cv::IMREAD_GRAYSCALE);
+        decode.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        ++decode.tried;
+        if (!read.empty()) ++decode.found;
+      }
+      std::printf("| %d x %d | (decode: cv::imread of the PNG) | %d of %d | %.3f | | | |\n",
+                  size.width, size.height, decode.found, decode.tried,
+                  decode.seconds / decode.tried);
+      std::vector<std::vector<Eigen::Vector2d>> corners;
+      Stats stats;
+      std::map<int, int> levels;  // mrgingham's decimation level of each corner: count
+      if (!run_mrgingham(files, board.cols, &corners, &stats.seconds, &levels)) {
+        std::fprintf(stderr, "detect_bench: mrgingham failed or is not installed (Debian: apt-get install mrgingham)\n");
+        return 1;
+      }
+      for (std::size_t v = 0; v < views.size(); ++v) {
+        ++stats.tried;
+        if (corners[v].size() == static_cast<std::size_t>(board.rows * board.cols)) {
+          add(&stats, corners[v], views[v], board);
+        }
+      }
+      std::string name = "mrgingham (process, with decoding; corners at level";
+      for (const auto& [level, count] : levels) name += " " + std::to_string(level) + ": " + std::to_string(count);
+      print_row(size, name + ")", stats);
     }
   }
+  if (temporary_dir) std::filesystem::remove_all(write_dir);
   return 0;
 }

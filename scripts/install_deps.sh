@@ -10,6 +10,9 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libjpeg-dev libpng-dev libopencv-contrib-dev
   python3-mrcal python3-numpy
+  # mrgingham: a chessboard detector measured beside camcalib's by bench/detect_bench
+  # --mrgingham (bench/README.md); no test needs it.
+  mrgingham
 )
 
 missing=()
