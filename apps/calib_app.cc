@@ -919,6 +919,8 @@ struct InputViews {
   std::vector<IoError> errors;    // Any error: exit 3, nothing calibrated.
   std::vector<IoError> warnings;  // Views skipped.
   std::vector<std::string> notes;  // Files ignored.
+  // From --images: the board looks larger than --pattern (DetectDirResult::pattern_warning).
+  std::optional<IoError> pattern_warning;
   // From --images only.
   std::vector<DetectedCorners> corners;  // Parallel to views.
   std::vector<std::string> image_files;  // Parallel to views.
@@ -1049,6 +1051,7 @@ InputViews load_image_views(const AppOptions& options) {
   input.board_rows = point_format ? 0 : options.pattern.height;
   input.errors = std::move(found.errors);
   input.warnings = std::move(found.warnings);
+  input.pattern_warning = std::move(found.pattern_warning);
   input.num_images = found.num_images;
   input.num_without_board = found.num_without_board;
   for (const std::string& note : found.notes) {
@@ -1678,6 +1681,9 @@ int run(int argc, char** argv) {
       std::cerr << kProgram << ": warning: " << w.to_string()
                 << (!options.from_images() ? " (view skipped)" : "") << "\n";
     }
+    if (input.pattern_warning) {
+      std::cerr << kProgram << ": warning: " << input.pattern_warning->to_string() << "\n";
+    }
   }
   if (!input.errors.empty()) {
     for (const IoError& e : input.errors) print_error(e.to_string());
@@ -1790,6 +1796,7 @@ int run(int argc, char** argv) {
                            ", board squares of " + format("%g", options.square) + " units.");
     if (!input.detection.empty()) report.notes.push_back(input.detection);
     for (const IoError& w : input.warnings) report.notes.push_back("Skipped: " + w.to_string());
+    if (input.pattern_warning) report.notes.push_back("Warning: " + input.pattern_warning->to_string());
     const IoStatus written = write_report(options.report_dir, input.views, result, report);
     if (!written.ok()) {
       print_error(written.error->to_string());

@@ -903,6 +903,35 @@ TEST(CalibAppImages, EveryBoardFoundAndSavedCornersGiveTheSameCalibration) {
   EXPECT_EQ(numbers_of(from_images), numbers_of(from_corners));
 }
 
+// --pattern 8x6 on the samples' 9 x 6 board: OpenCV finds 8 x 6 inside it and the
+// calibration succeeds, but one warning names the first image whose board goes on past the
+// corners found, with the board's size; the right pattern gives no such warning.
+TEST(CalibAppImages, PatternSmallerThanTheBoardIsWarnedAboutOnce) {
+  TempDir tmp;
+  const std::string dir = tmp.subdir("images");
+  for (const char* name : {"left02.jpg", "left03.jpg", "left04.jpg", "left05.jpg"}) {
+    fs::copy_file(kImages + "/" + name, dir + "/" + name);
+  }
+  RunResult run = run_app(tmp, {"--images", dir, "--pattern", "8x6", "--detector", "classic",
+                                "--threads", "1", "--output", tmp.file("c.json")});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string warning =
+      "calib_app: warning: " + dir + "/left02.jpg: the chessboard goes on past the 8 x 6 inner "
+      "corners found (squares alternate beyond them): it has at least 9 x 6 inner corners (10 x "
+      "7 squares), so --pattern 8x6 finds only part of it; check --pattern\n";
+  EXPECT_THAT(run.err, HasSubstr(warning));
+  const std::size_t first = run.err.find("goes on past");
+  EXPECT_EQ(run.err.find("goes on past", first + 1), std::string::npos) << run.err;
+  run = run_app(tmp, {"--images", dir, "--pattern", "9x6", "--detector", "classic", "--threads",
+                      "1", "--output", tmp.file("c.json")});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.err, Not(HasSubstr("goes on past")));
+  // --quiet: no warnings at all.
+  run = run_app(tmp, {"--images", dir, "--pattern", "8x6", "--detector", "classic", "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.err, "");
+}
+
 cv::Mat blank_image(int width = 640, int height = 480) {
   return cv::Mat(height, width, CV_8UC3, cv::Scalar(128, 128, 128));
 }

@@ -345,7 +345,9 @@ TEST(circles, CentresAreAccurateAndTheirBiasIsTheCentroids) {
     EXPECT_LT(a.centroid_rms, 0.03) << ::testing::PrintToString(a);
     // The error is the centroid's bias, not the detector's: on the larger circles it is
     // most of the error.
-    if (!asymmetric) EXPECT_LT(a.centroid_rms, 0.5 * a.rms) << ::testing::PrintToString(a);
+    if (!asymmetric) {
+      EXPECT_LT(a.centroid_rms, 0.5 * a.rms) << ::testing::PrintToString(a);
+    }
   }
 }
 
@@ -548,7 +550,9 @@ TEST(circles, CalibAppBoardIsFoundByTheDetector) {
     const double d = std::min((found.pixels.front() - first).norm() + (found.pixels.back() - last).norm(),
                               (found.pixels.front() - last).norm() + (found.pixels.back() - first).norm());
     EXPECT_LT(d, 0.05);
-    if (asymmetric) EXPECT_LT((found.pixels.front() - first).norm(), 0.05);
+    if (asymmetric) {
+      EXPECT_LT((found.pixels.front() - first).norm(), 0.05);
+    }
   }
   const std::string png = tmp.file("x.png");
   for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{

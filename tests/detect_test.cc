@@ -343,6 +343,50 @@ TEST(detect, AmbiguousPatterns) {
   EXPECT_FALSE(pattern_is_ambiguous(cv::Size(10, 7)));
 }
 
+// A pattern short of the board: OpenCV finds the smaller board inside the larger one (in
+// 11 of the 13 samples for 8x6 or 7x6, with the classic detector; not in left01), so the
+// views are kept, but one warning names the first image whose board goes on past the
+// corners found, and the board's size. The right pattern (or the board turned: 6x9) gives
+// none.
+TEST(detect, PatternSmallerThanTheBoardIsWarnedAbout) {
+  ASSERT_TRUE(samples_present());
+  const std::vector<std::string> files = {sample_path("left02"), sample_path("left03")};
+  DetectOptions options;
+  options.num_threads = 1;
+  options.detector = ChessboardDetector::kClassic;  // quick to find nothing
+  DetectDirResult found = detect_corners_in_files(files, "samples", cv::Size(8, 6), 1.0, options);
+  ASSERT_TRUE(found.ok());
+  EXPECT_EQ(found.views.size(), 2u);
+  ASSERT_TRUE(found.pattern_warning.has_value());
+  EXPECT_EQ(found.pattern_warning->to_string(),
+            sample_path("left02") +
+                ": the chessboard goes on past the 8 x 6 inner corners found (squares alternate "
+                "beyond them): it has at least 9 x 6 inner corners (10 x 7 squares), so "
+                "--pattern 8x6 finds only part of it; check --pattern");
+  // More than one short: a larger board (as much of it as the rings past the corners found
+  // show), said the way the pattern was given.
+  const std::pair<cv::Size, const char*> shorter[] = {
+      {cv::Size(7, 6), "it has at least 8 x 6"},
+      {cv::Size(6, 7), "it has at least 6 x 8"},
+      {cv::Size(6, 5), "it has at least 7 x 6"}};
+  for (const auto& [pattern, larger] : shorter) {
+    found = detect_corners_in_files(files, "samples", pattern, 1.0, options);
+    ASSERT_TRUE(found.ok());
+    ASSERT_TRUE(found.pattern_warning.has_value()) << pattern;
+    const std::string given = std::to_string(pattern.width) + "x" + std::to_string(pattern.height);
+    EXPECT_THAT(found.pattern_warning->message, HasSubstr("so --pattern " + given + " finds only part of it"));
+    EXPECT_THAT(found.pattern_warning->message, HasSubstr(larger));
+  }
+  for (const cv::Size pattern : {cv::Size(9, 6), cv::Size(6, 9)}) {
+    found = detect_corners_in_files(files, "samples", pattern, 1.0, options);
+    ASSERT_TRUE(found.ok());
+    EXPECT_GE(found.views.size(), 1u);  // left02's classic 9 x 6 board fails the check
+    EXPECT_FALSE(found.pattern_warning.has_value()) << found.pattern_warning->to_string();
+  }
+  options.check_larger_pattern = false;
+  EXPECT_FALSE(detect_corners_in_files(files, "samples", cv::Size(8, 6), 1.0, options).pattern_warning);
+}
+
 TEST(detect, DirectoriesWithNothingToUseAreErrors) {
   {
     TempDir dir("empty");

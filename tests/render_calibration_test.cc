@@ -211,6 +211,10 @@ Outcome run_case(const Case& c) {
     // The check of detections (detect.h) accepts every view, fisheye at 190 degrees too.
     const std::optional<std::string> why = check_detection(found);
     EXPECT_FALSE(why.has_value()) << c.name << " view " << v << ": " << *why;
+    // Nothing past the board of exactly the pattern (detect.h, larger_board_pattern),
+    // however bent by the lens.
+    const std::optional<cv::Size> larger = larger_board_pattern(rendered.image, found);
+    EXPECT_FALSE(larger.has_value()) << c.name << " view " << v << ": " << larger->width << " x " << larger->height;
     std::vector<Eigen::Vector2d> aligned;
     const double rms = testing::align_to_truth(found.pixels, rendered.corners, board.rows,
                                                board.cols, &aligned);

@@ -108,6 +108,8 @@ double detection_rms(ChessboardDetector detector, int num_views) {
                                                board.cols, &aligned);
     EXPECT_LT(rms, 0.1) << "view " << count;
     EXPECT_EQ(aligned, found.pixels) << "view " << count << ": numbered differently";
+    // The board is exactly the pattern: nothing past it (detect.h, larger_board_pattern).
+    EXPECT_FALSE(larger_board_pattern(view.image, found).has_value()) << "view " << count;
     for (size_t i = 0; i < aligned.size(); ++i) {
       ssr += (aligned[i] - view.corners[i]).squaredNorm();
     }

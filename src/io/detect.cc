@@ -171,6 +171,93 @@ bool fit_homography(const std::vector<Eigen::Vector2d>& board, const std::vector
   return H->allFinite();
 }
 
+// DetectOptions::check_larger_pattern: whether the chessboard of `c` (a full grid) goes
+// on beyond one of its sides, a row or column of squares further out alternating dark and
+// light as the board's own squares do. Past the detected corners of a board of exactly the
+// pattern lie its outer squares and then its white margin; past those of a larger board,
+// the outer squares and then another row of squares. So along each side, the ring of
+// cells between one and two squares beyond the outermost corners is sampled (its cell
+// centres placed by the homography of the three rows or columns of corners nearest that
+// side) and compared with the board's squares: a side extends when at least 3 of its cells
+// lie in the image, 80% of them are on the side of the board's mid grey that their place
+// in the checkerboard calls for, and its light and dark cells differ by half the board's
+// contrast at least. The board's pattern then has one more corner row or
+// column per such side, and one more for each further ring that alternates (up to 4 per
+// side). nullopt when no side extends or the squares cannot be told apart.
+constexpr int kMaxExtraRings = 4;
+
+std::optional<cv::Size> larger_board_in_gray(const cv::Mat& gray, const DetectedCorners& c) {
+  const int rows = c.rows, cols = c.cols;
+  if (rows < 3 || cols < 3 || c.pixels.size() != static_cast<std::size_t>(rows) * cols) return std::nullopt;
+  const auto at = [&](int r, int k) -> const Eigen::Vector2d& { return c.pixels[r * cols + k]; };
+  // The board's squares: mean grey of each checkerboard parity over the interior cells.
+  double sum[2] = {0.0, 0.0};
+  int count[2] = {0, 0};
+  for (int r = 0; r + 1 < rows; ++r) {
+    for (int k = 0; k + 1 < cols; ++k) {
+      const Eigen::Vector2d centre = 0.25 * (at(r, k) + at(r, k + 1) + at(r + 1, k) + at(r + 1, k + 1));
+      sum[(r + k) % 2] += sample_gray(gray, centre);
+      ++count[(r + k) % 2];
+    }
+  }
+  const double even = sum[0] / count[0], odd = sum[1] / count[1];
+  if (std::abs(even - odd) < kMinSquareContrast) return std::nullopt;
+  const double mid = 0.5 * (even + odd);
+  const bool even_is_light = even > odd;
+
+  // Side s: 0 top (row -1.5), 1 bottom (row rows + 0.5), 2 left (col -1.5), 3 right.
+  int extra_rows = 0, extra_cols = 0;
+  for (int side = 0; side < 4; ++side) {
+    const bool along_rows = side < 2;  // the ring runs along a row of cells
+    const int n = along_rows ? rows : cols;
+    const int first = (side % 2 == 0) ? 0 : n - 3;  // the 3 rows / columns nearest the side
+    std::vector<Eigen::Vector2d> board, pixels;
+    for (int i = first; i < first + 3; ++i) {
+      for (int j = 0; j < (along_rows ? cols : rows); ++j) {
+        const int r = along_rows ? i : j, k = along_rows ? j : i;
+        board.emplace_back(k, r);
+        pixels.push_back(at(r, k));
+      }
+    }
+    Eigen::Matrix3d H;
+    if (!fit_homography(board, pixels, &H)) continue;
+    // The rings of cells beyond row -1 (or rows, col -1, cols): the first one square
+    // further out, each next one a square further; each that alternates is one more row or
+    // column of corners (up to kMaxExtraRings).
+    const int cells = (along_rows ? cols : rows) - 1;
+    for (int extra = 0; extra < kMaxExtraRings; ++extra) {
+      const double ring = (side % 2 == 0) ? -1.5 - extra : n + 0.5 + extra;
+      int inside = 0, agree = 0;
+      double ring_sum[2] = {0.0, 0.0};  // grey of the cells expected light, dark
+      int ring_count[2] = {0, 0};
+      for (int j = 0; j < cells; ++j) {
+        const double x = along_rows ? j + 0.5 : ring, y = along_rows ? ring : j + 0.5;
+        const Eigen::Vector3d q = H * Eigen::Vector3d(x, y, 1.0);
+        if (!(q.z() > 1e-12 || q.z() < -1e-12)) continue;
+        const Eigen::Vector2d p = q.hnormalized();
+        if (!(p.x() >= 1.0 && p.y() >= 1.0 && p.x() <= gray.cols - 2.0 && p.y() <= gray.rows - 2.0)) continue;
+        ++inside;
+        // Cell (floor y, floor x) of the checkerboard continued: parity of its indices.
+        const long parity = ((static_cast<long>(std::floor(x)) + static_cast<long>(std::floor(y))) % 2 + 2) % 2;
+        const bool light = (parity == 0) == even_is_light;
+        const double grey = sample_gray(gray, p);
+        agree += (grey > mid) == light;
+        ring_sum[light ? 0 : 1] += grey;
+        ++ring_count[light ? 0 : 1];
+      }
+      // Most cells on the right side of the board's mid grey, and light and dark apart by
+      // half the board's contrast at least (a white margin with a square or two of the
+      // board's edge in it is neither).
+      if (!(inside >= 3 && agree >= 0.8 * inside && ring_count[0] > 0 && ring_count[1] > 0)) break;
+      const double ring_contrast = ring_sum[0] / ring_count[0] - ring_sum[1] / ring_count[1];
+      if (!(ring_contrast >= 0.5 * std::abs(even - odd))) break;
+      if (along_rows) ++extra_rows; else ++extra_cols;
+    }
+  }
+  if (extra_rows == 0 && extra_cols == 0) return std::nullopt;
+  return cv::Size(cols + extra_cols, rows + extra_rows);
+}
+
 // What happened to one image of a directory.
 struct ImageOutcome {
   enum State { kUnreadable, kNoBoard, kRejected, kFound } state = kUnreadable;
@@ -178,6 +265,8 @@ struct ImageOutcome {
   int width = 0;
   int height = 0;
   DetectedCorners corners;
+  // The board seems larger than the pattern: this one (DetectOptions::check_larger_pattern).
+  std::optional<cv::Size> larger_pattern;
 };
 
 ImageOutcome process_image(const std::string& path, const std::string& name, cv::Size pattern,
@@ -209,6 +298,9 @@ ImageOutcome process_image(const std::string& path, const std::string& name, cv:
   if (found) {
     outcome.corners.name = name;
     outcome.state = ImageOutcome::kFound;
+    if (options.check_larger_pattern && !options.circles) {
+      outcome.larger_pattern = larger_board_in_gray(gray, outcome.corners);
+    }
     if (options.verify) {
       std::optional<std::string> why = check_detection(
           outcome.corners, options.verify_tolerance_px, options.verify_tolerance_squares);
@@ -315,6 +407,16 @@ const char* detector_name(ChessboardDetector detector) {
     case ChessboardDetector::kClassic: return "classic";
   }
   return "unknown";
+}
+
+std::optional<cv::Size> larger_board_pattern(const cv::Mat& image, const DetectedCorners& corners) {
+  try {
+    cv::Mat gray;
+    if (!to_gray8(image, &gray)) return std::nullopt;
+    return larger_board_in_gray(gray, corners);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
 }
 
 bool pattern_is_ambiguous(cv::Size pattern) { return (pattern.width + pattern.height) % 2 == 0; }
@@ -648,6 +750,9 @@ class DetectRun {
     }
     result.image_width = reference.first;
     result.image_height = reference.second;
+    // The first image whose board goes on beyond the pattern, and the board's pattern.
+    std::string larger_pattern_image;
+    cv::Size larger_pattern;
     for (std::size_t i = 0; i < outcomes.size(); ++i) {
       ImageOutcome& o = outcomes[i];
       if (o.state == ImageOutcome::kUnreadable) {
@@ -689,9 +794,31 @@ class DetectRun {
         result.warnings.push_back({paths[i], 0, why + "; skipped"});
         continue;
       }
+      if (o.larger_pattern && larger_pattern_image.empty()) {
+        larger_pattern_image = paths[i];
+        larger_pattern = *o.larger_pattern;
+      }
       result.views.push_back(to_view(o.corners, square));
       result.corners.push_back(std::move(o.corners));
       result.files.push_back(paths[i]);
+    }
+    if (!larger_pattern_image.empty()) {
+      // A board of a x b inner corners is found by either pattern, a x b or b x a, and the
+      // detection may run either way along it: say the larger board the way the pattern
+      // was given (the longer side first if the pattern's is).
+      cv::Size larger = larger_pattern;
+      if ((pattern.width >= pattern.height) != (larger.width >= larger.height) &&
+          larger.width != larger.height) {
+        std::swap(larger.width, larger.height);
+      }
+      const std::string given = std::to_string(pattern.width) + "x" + std::to_string(pattern.height);
+      result.pattern_warning = IoError{
+          larger_pattern_image, 0,
+          "the chessboard goes on past the " + pattern_text(pattern) +
+              " inner corners found (squares alternate beyond them): it has at least " +
+              pattern_text(larger) + " inner corners (" + std::to_string(larger.width + 1) +
+              " x " + std::to_string(larger.height + 1) + " squares), so --pattern " + given +
+              " finds only part of it; check --pattern"};
     }
     if (readable == 0) {
       std::string why;

@@ -125,6 +125,13 @@ struct DetectOptions {
   /// of the local square size from where its neighbours put it.
   double verify_tolerance_px = 1.0;
   double verify_tolerance_squares = 0.12;
+  /// detect_corners_in_dir() on chessboards: look past each side of every board found for
+  /// another row of squares alternating as the board's do, i.e. a board larger than the
+  /// pattern (DetectDirResult::pattern_warning). cv::findChessboardCorners finds a smaller
+  /// pattern inside a larger board, so a --pattern short of the board would otherwise
+  /// calibrate silently from a part of it (a different part in different views). Costs a
+  /// few hundred grey-level samples per board.
+  bool check_larger_pattern = true;
   /// Worker threads for detect_corners_in_dir(); 0: one per hardware thread.
   int num_threads = 0;
   /// Called once per image as it finishes, in the order they finish, always on the
@@ -185,6 +192,20 @@ std::optional<std::string> check_detection(const DetectedCorners& corners,
                                            double tolerance_px = 1.0,
                                            double tolerance_squares = 0.12);
 
+/// Whether the chessboard of `corners` (a full rows x cols grid found in `image`, 8-bit, 1,
+/// 3 or 4 channels) goes on past the corners found, i.e. the board is larger than the
+/// pattern: the inner-corner counts (cols, rows) of the larger board seen, in the
+/// detection's numbering; nullopt when it is not (or the squares cannot be told apart).
+/// Along each side, the ring of cells between one and two squares beyond the outermost
+/// corners is sampled at its cell centres (placed by the homography of the three rows or
+/// columns of corners nearest that side): past a board of exactly the pattern lies its
+/// white margin, past a larger one another row of squares. A side whose ring alternates as
+/// the board's squares do (at least 3 cells in the image, 80% of them on the side of the
+/// board's mid grey their place calls for, light and dark apart by half the board's
+/// contrast) adds a corner row or column, and each further ring that alternates one more
+/// (up to 4 per side). DetectOptions::check_larger_pattern runs it on every board.
+std::optional<cv::Size> larger_board_pattern(const cv::Mat& image, const DetectedCorners& corners);
+
 /// The board points (col * square, row * square) and pixels of a detection.
 View to_view(const DetectedCorners& corners, double square = 1.0);
 
@@ -214,6 +235,11 @@ struct DetectDirResult {
   std::vector<IoError> warnings;
   /// Entries that are not images by their extension and were not read.
   std::vector<std::string> notes;
+  /// Set when a chessboard found goes on past the pattern's corners on one or more sides
+  /// (DetectOptions::check_larger_pattern): the board is probably larger than the pattern,
+  /// by one corner row or column per such side. Names the first such image (in the views'
+  /// order) and the likely pattern; the views are kept (a warning, not an error).
+  std::optional<IoError> pattern_warning;
   /// The reference size: the one most readable images share (on a tie, the first such
   /// image's); images of other sizes are skipped with a warning. 0 when none is readable.
   int image_width = 0;
