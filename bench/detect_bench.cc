@@ -2,7 +2,7 @@
 // corners, per resolution: boards found, time per image on one core, and the corners' RMS
 // error, bias (the length of the mean error vector) and largest error against the truth.
 //
-//   detect_bench [--sb-12mp] [--sweep-window] [--write DIR] [--mrgingham]
+//   detect_bench [--sb-12mp] [--sweep-window] [--write DIR] [--mrgingham] [--circles]
 //                                (--sweep-window: the auto detector with refinement
 //                                 windows of 0.1 to 0.4 of the corner spacing;
 //                                 --sb-12mp: also the sector-based detector at 12
@@ -11,7 +11,8 @@
 //                                 mrgingham on the same images;
 //                                 --mrgingham: a board of 10 x 10 inner corners, which
 //                                 mrgingham needs, and mrgingham (Debian's mrgingham,
-//                                 on PATH) run on the PNGs beside the other detectors)
+//                                 on PATH) run on the PNGs beside the other detectors;
+//                                 --circles: circle grids instead, run_circles() below)
 //
 // The camera: pinhole-radtan, fx = fy = 0.9 x width (58 degrees across), k1 = -0.25,
 // k2 = 0.08, the principal point at the centre; a board of 9 x 6 inner corners filling
@@ -41,6 +42,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "camcalib/camera.h"
+#include "camcalib/io/circles.h"
 #include "camcalib/io/detect.h"
 #include "support/render.h"
 
@@ -136,12 +138,92 @@ bool run_mrgingham(const std::vector<std::string>& files, int gridn,
   return true;
 }
 
+// --circles: OpenCV's asymmetric grid of 4 x 11 circles and a symmetric one of 7 x 5
+// (drawn by draw_circle_grid(), radius 0.2 spacings, as the texture of the renderer), in
+// the chessboard's 4 poses at each resolution; detect_circle_grid() and check_detection()
+// against the projections of the circles' centres.
+int run_circles(const std::vector<cv::Size>& sizes) {
+  std::printf("| resolution | grid | grids | s per image | RMS px | bias px | max px |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const cv::Size& size : sizes) {
+    testing::RenderOptions render_options;
+    render_options.supersample = size.area() > 4'000'000 ? 1 : 2;
+    render_options.blur_sigma_px = 1.0;
+    render_options.px_per_square = 128;
+    const Camera camera = make_camera(size.width, size.height);
+    const testing::ChessboardRenderer renderer(camera, render_options);
+    for (const bool asymmetric : {true, false}) {
+      CircleGrid grid;
+      grid.asymmetric = asymmetric;
+      grid.cols = asymmetric ? 4 : 7;
+      grid.rows = asymmetric ? 11 : 5;
+      // The render geometry whose texture is the circle picture (tests/circles_test.cc):
+      // one "corner" per spacing over the circles' extent, margin 0.5 spacings.
+      testing::Chessboard geometry;
+      geometry.cols = (asymmetric ? 2 * (grid.cols - 1) + 1 : grid.cols - 1) + 1;
+      geometry.rows = grid.rows;
+      geometry.margin_squares = 0.5;
+      const int n = render_options.px_per_square;
+      const cv::Mat picture = draw_circle_grid(grid, n, static_cast<int>(1.5 * n));
+      cv::Mat texture;
+      picture.convertTo(texture, CV_32FC1, (render_options.light - render_options.dark) / 255.0,
+                        render_options.dark);
+      Stats stats;
+      bool warm = false;
+      for (const SE3& T : make_poses(geometry)) {
+        const cv::Mat image = renderer.render(T, geometry, 1, &texture).image;
+        if (!warm) {  // OpenCV's first call allocates
+          DetectedCorners ignored;
+          detect_circle_grid(image, grid, &ignored);
+          warm = true;
+        }
+        ++stats.tried;
+        DetectedCorners found;
+        const auto start = std::chrono::steady_clock::now();
+        const bool ok = detect_circle_grid(image, grid, &found) && !check_detection(found);
+        stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (!ok) continue;
+        ++stats.found;
+        // The truth in grid order; a symmetric grid may come back turned by 180 degrees.
+        std::vector<Eigen::Vector2d> truth;
+        for (int r = 0; r < grid.rows; ++r) {
+          for (int k = 0; k < grid.cols; ++k) {
+            const Eigen::Vector2d b = circle_grid_point(grid, r, k);
+            Eigen::Vector2d pixel;
+            camera.project(T * Eigen::Vector3d(b.x(), b.y(), 0.0), &pixel);
+            truth.push_back(pixel);
+          }
+        }
+        std::vector<Eigen::Vector2d> pixels = found.pixels;
+        const std::vector<Eigen::Vector2d> turned(pixels.rbegin(), pixels.rend());
+        double d = 0.0, d_turned = 0.0;
+        for (std::size_t k = 0; k < pixels.size(); ++k) {
+          d += (pixels[k] - truth[k]).squaredNorm();
+          d_turned += (turned[k] - truth[k]).squaredNorm();
+        }
+        if (!asymmetric && d_turned < d) pixels = turned;
+        for (std::size_t k = 0; k < pixels.size(); ++k) {
+          const Eigen::Vector2d e = pixels[k] - truth[k];
+          stats.ssr += e.squaredNorm();
+          stats.sum += e;
+          stats.worst = std::max(stats.worst, e.norm());
+          ++stats.corners;
+        }
+      }
+      print_row(size, std::string(circle_grid_name(grid)) + " " + std::to_string(grid.cols) + "x" +
+                          std::to_string(grid.rows), stats);
+    }
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string write_dir;
   bool full_sb = false;
   bool mrgingham = false;
+  bool circles = false;
   bool temporary_dir = false;  // write_dir made here for mrgingham, removed at the end
   std::vector<double> fractions = {0.4};
   for (int i = 1; i < argc; ++i) {
@@ -149,8 +231,10 @@ int main(int argc, char** argv) {
     if (std::string(argv[i]) == "--sb-12mp") full_sb = true;
     if (std::string(argv[i]) == "--sweep-window") fractions = {0.1, 0.2, 0.3, 0.4};
     if (std::string(argv[i]) == "--mrgingham") mrgingham = true;
+    if (std::string(argv[i]) == "--circles") circles = true;
   }
   cv::setNumThreads(1);
+  if (circles) return run_circles({{640, 480}, {1920, 1440}, {4000, 3000}});
   testing::Chessboard board;  // 9 x 6 inner corners, square 1
   if (mrgingham) {
     // mrgingham finds square boards only (--gridn, 10 by default).

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -26,6 +27,29 @@ bool to_gray(const cv::Mat& image, cv::Mat* gray) {
 
 // OpenCV's default largest blob, in pixels: enough for circles of up to 40 px radius.
 constexpr double kDefaultMaxBlobArea = 5000.0;
+
+// The spacing of neighbouring blobs cv::findCirclesGrid is given (see detect_circle_grid).
+constexpr double kFinderSpacing = 30.0;
+
+// The factor that brings the median distance of each candidate to its nearest neighbour
+// to kFinderSpacing; 1 when it is no more than that (the finder works there already).
+// Measured on at most 500 of the candidates (evenly spread in their order), so that an
+// image of thousands of blobs costs no more than a few million distances.
+double finder_scale(const std::vector<cv::Point2f>& points) {
+  std::vector<double> nearest;
+  const std::size_t step = std::max<std::size_t>(1, points.size() / 500);
+  for (std::size_t i = 0; i < points.size(); i += step) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < points.size(); ++j) {
+      if (j != i) best = std::min(best, static_cast<double>(cv::norm(points[i] - points[j])));
+    }
+    nearest.push_back(best);
+  }
+  if (nearest.empty()) return 1.0;
+  std::nth_element(nearest.begin(), nearest.begin() + nearest.size() / 2, nearest.end());
+  const double median = nearest[nearest.size() / 2];
+  return std::isfinite(median) && median > kFinderSpacing ? kFinderSpacing / median : 1.0;
+}
 
 void reverse_rows(DetectedCorners* c) {
   for (int r = 0; r < c->rows / 2; ++r) {
@@ -67,17 +91,37 @@ bool detect_circle_grid(const cv::Mat& image, const CircleGrid& grid, DetectedCo
     params.maxArea = static_cast<float>(std::max(
         kDefaultMaxBlobArea, static_cast<double>(gray.total()) / (grid.cols * grid.rows)));
     const cv::Ptr<cv::SimpleBlobDetector> blobs = cv::SimpleBlobDetector::create(params);
+    std::vector<cv::KeyPoint> keypoints;
+    blobs->detect(gray, keypoints);
     const std::size_t count = static_cast<std::size_t>(grid.cols) * grid.rows;
-    std::vector<cv::Point2f> centres;
+    if (keypoints.size() < count) return false;
+    // OpenCV's grid finder works in pixels with fixed neighbourhoods (tens of pixels): it
+    // finds the asymmetric grid at 640 x 480 but not when the circles are 100 px apart, at
+    // 1920 x 1440. So it is given the blobs' centres (cv::findCirclesGrid takes candidates
+    // instead of an image when there is no blob detector) scaled so that neighbouring
+    // blobs are about kFinderSpacing apart, and its grid is scaled back: the centres
+    // returned are the blobs' own, at full resolution.
+    std::vector<cv::Point2f> candidates;
+    for (const cv::KeyPoint& k : keypoints) candidates.push_back(k.pt);
+    const double scale = finder_scale(candidates);
     const int flags = grid.asymmetric ? cv::CALIB_CB_ASYMMETRIC_GRID : cv::CALIB_CB_SYMMETRIC_GRID;
-    if (!cv::findCirclesGrid(gray, cv::Size(grid.cols, grid.rows), centres, flags, blobs)) {
+    for (cv::Point2f& p : candidates) p *= static_cast<float>(scale);
+    const auto find = [&](cv::Size pattern, std::vector<cv::Point2f>* found) {
+      if (!cv::findCirclesGrid(candidates, pattern, *found, flags, cv::Ptr<cv::FeatureDetector>())) {
+        return false;
+      }
+      for (cv::Point2f& p : *found) p *= static_cast<float>(1.0 / scale);
+      return true;
+    };
+    std::vector<cv::Point2f> centres;
+    if (!find(cv::Size(grid.cols, grid.rows), &centres)) {
       // OpenCV's symmetric finder looks for the pattern's rows along the image's longer
       // extent of the grid, and misses a grid turned by about 90 degrees (7 x 5 circles
       // seen 5 wide and 7 tall). A symmetric grid of cols x rows is one of rows x cols
       // turned: find that, and transpose its numbering back.
       std::vector<cv::Point2f> transposed;
       if (grid.asymmetric || grid.cols == grid.rows ||
-          !cv::findCirclesGrid(gray, cv::Size(grid.rows, grid.cols), transposed, flags, blobs) ||
+          !find(cv::Size(grid.rows, grid.cols), &transposed) ||
           transposed.size() != count) {
         return false;
       }
