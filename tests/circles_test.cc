@@ -27,6 +27,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "camcalib/calibrate.h"
 #include "camcalib/io/charuco.h"  // draw_chessboard()
@@ -585,6 +586,26 @@ TEST(circles, ChecksRejectMovedAndSwappedCentres) {
   DetectedCorners as_grid = found;
   as_grid.board_points.clear();
   EXPECT_TRUE(check_detection(as_grid).has_value());
+}
+
+// Circles far apart in pixels (a camera-resolution image): OpenCV's grid finder alone
+// misses the asymmetric grid when its circles are about 80 px apart; detect_circle_grid()
+// gives it the blobs' centres scaled down and finds it, each centre where the 640 x 480
+// view's was, three times as far out.
+TEST(circles, GridsOfWidelySpacedCirclesAreFound) {
+  const RenderedGrid& view = asymmetric_views()[0];
+  cv::Mat large;
+  cv::resize(view.image, large, cv::Size(3 * kWidth, 3 * kHeight), 0, 0, cv::INTER_CUBIC);
+  DetectedCorners small, found;
+  ASSERT_TRUE(detect_circle_grid(view.image, asymmetric_grid(), &small));
+  ASSERT_TRUE(detect_circle_grid(large, asymmetric_grid(), &found));
+  EXPECT_FALSE(check_detection(found).has_value());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < found.pixels.size(); ++k) {
+    // Pixel centres are integers: small pixel u is large pixel 3 u + 1.
+    worst = std::max(worst, (found.pixels[k] - (3.0 * small.pixels[k] + Eigen::Vector2d(1, 1))).norm());
+  }
+  EXPECT_LT(worst, 0.3) << "px in the large image";
 }
 
 }  // namespace

@@ -52,10 +52,15 @@ std::optional<std::string> check_circle_grid(const CircleGrid& grid);
 /// The board point of circle (row, col), in spacings (see the file comment).
 Eigen::Vector2d circle_grid_point(const CircleGrid& grid, int row, int col);
 
-/// Finds the circle grid in `image` (8-bit, 1, 3 or 4 channels): cv::findCirclesGrid with
-/// CALIB_CB_SYMMETRIC_GRID or CALIB_CB_ASYMMETRIC_GRID and a cv::SimpleBlobDetector whose
-/// largest blob scales with the image (OpenCV's default of 5000 pixels misses the circles
-/// of a close board at camera resolutions). On success `*out` holds rows x cols centres in
+/// Finds the circle grid in `image` (8-bit, 1, 3 or 4 channels): the blobs of a
+/// cv::SimpleBlobDetector whose largest blob scales with the image (OpenCV's default of
+/// 5000 pixels misses the circles of a close board at camera resolutions), at full
+/// resolution, then cv::findCirclesGrid with CALIB_CB_SYMMETRIC_GRID or
+/// CALIB_CB_ASYMMETRIC_GRID on their centres scaled to about 30 px apart (its grid finder
+/// works with fixed neighbourhoods of tens of pixels and misses grids of circles 100 px
+/// apart), the grid scaled back; a symmetric grid missed is looked for with rows and
+/// columns swapped (OpenCV misses one turned by about 90 degrees) and renumbered. On
+/// success `*out` holds rows x cols centres in
 /// grid order (renumbered as the file comment says), `circles` set, `board_points` (in
 /// spacings) for an asymmetric grid, detector kAuto. False, `*out` untouched, when no
 /// complete grid is found or `grid` is invalid. `out->name` is kept. Not checked: call
