@@ -100,7 +100,7 @@ bool detect_circle_grid(const cv::Mat& image, const CircleGrid& grid, DetectedCo
     // 1920 x 1440. So it is given the blobs' centres (cv::findCirclesGrid takes candidates
     // instead of an image when there is no blob detector) scaled so that neighbouring
     // blobs are about kFinderSpacing apart, and its grid is scaled back: the centres
-    // returned are the blobs' own, at full resolution.
+    // returned are the blobs' own, at full resolution (to float rounding).
     std::vector<cv::Point2f> candidates;
     for (const cv::KeyPoint& k : keypoints) candidates.push_back(k.pt);
     const double scale = finder_scale(candidates);
