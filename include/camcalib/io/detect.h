@@ -79,7 +79,26 @@ struct CharucoBoard {
   int min_corners = 6;
 };
 
+/// A grid of circles as OpenCV's calibration sample and cv::findCirclesGrid define it
+/// (circles.h): `cols` x `rows` circles (OpenCV's patternSize), dark on white. Symmetric:
+/// circle (row i, col j) at board point (j, i) spacings; asymmetric (OpenCV's
+/// "acircles"): at (2 j + i % 2, i), every other row shifted by one spacing, so that the
+/// circles of a row are two spacings apart.
+struct CircleGrid {
+  int cols = 4;
+  int rows = 11;
+  bool asymmetric = true;
+  /// The circles' radius in spacings, for draw_circle_grid() only (the detector does not
+  /// need it): 0.2, as OpenCV's pattern generator (doc/pattern_tools/gen_pattern.py,
+  /// radius_rate 5) draws them.
+  double radius = 0.2;
+};
+
 struct DetectOptions {
+  /// Detect this circle grid (circles.h: detect_circle_grid()) instead of a chessboard;
+  /// the pattern of detect_corners_in_dir() must then be its (cols, rows). Verified by
+  /// check_detection() as chessboards are.
+  std::optional<CircleGrid> circles;
   /// Detect this ChArUco board (charuco.h: detect_charuco(), partial views) instead of a
   /// chessboard; the pattern of detect_corners_in_dir() is then its squares, and the
   /// views are not checked by check_detection() (they have no full grid).
@@ -106,6 +125,13 @@ struct DetectOptions {
   /// of the local square size from where its neighbours put it.
   double verify_tolerance_px = 1.0;
   double verify_tolerance_squares = 0.12;
+  /// detect_corners_in_dir() on chessboards: look past each side of every board found for
+  /// another row of squares alternating as the board's do, i.e. a board larger than the
+  /// pattern (DetectDirResult::pattern_warning). cv::findChessboardCorners finds a smaller
+  /// pattern inside a larger board, so a --pattern short of the board would otherwise
+  /// calibrate silently from a part of it (a different part in different views). Costs a
+  /// few hundred grey-level samples per board.
+  bool check_larger_pattern = true;
   /// Worker threads for detect_corners_in_dir(); 0: one per hardware thread.
   int num_threads = 0;
   /// Called once per image as it finishes, in the order they finish, always on the
@@ -132,6 +158,10 @@ struct DetectedCorners {
   /// a chessboard, whose board points follow from rows and cols.
   std::vector<int> ids;
   std::vector<Eigen::Vector2d> board_points;
+  /// A circle grid (circles.h): `pixels` are the circles' centres, in grid order as for a
+  /// chessboard. An asymmetric grid also fills `board_points` (in spacings), whose
+  /// geometry is not (col, row), so that its corner files are in the point format.
+  bool circles = false;
 };
 
 /// True when a chessboard of `pattern` = (cols, rows) inner corners looks the same turned
@@ -142,13 +172,16 @@ struct DetectedCorners {
 /// the frame. A square pattern (rows == cols) is also ambiguous by 90 degrees.
 bool pattern_is_ambiguous(cv::Size pattern);
 
-/// Checks that a detection is a chessboard seen through a smooth lens, in grid order:
+/// Checks that a detection is a chessboard (or a circle grid) seen through a smooth lens,
+/// in grid order:
 ///   - every cell (r, c)-(r, c+1)-(r+1, c+1)-(r+1, c) is a convex quadrilateral turning the
 ///     same way as cell (0, 0): the numbering runs along the rows and columns, unfolded;
 ///   - every corner lies within `tolerance_px` + `tolerance_squares` x the local square
 ///     size (its mean distance to its grid neighbours) of where the homography fitted to
 ///     its 8 neighbours in the 3 x 3 window around it (shifted inward on the board's
-///     border) puts it. Any smooth distortion is locally a homography plus a small
+///     border) puts it (the neighbours at their board points: (col, row), or `board_points`
+///     where a detection has them for its rows x cols grid, an asymmetric circle grid).
+///     Any smooth distortion is locally a homography plus a small
 ///     curvature, so this accepts radial, tangential and fisheye distortion alike
 ///     (tests/render_calibration_test.cc: every view up to 190 degrees passes) and
 ///     rejects a corner that is off its neighbours' grid by more than a fraction of a
@@ -158,6 +191,20 @@ bool pattern_is_ambiguous(cv::Size pattern);
 std::optional<std::string> check_detection(const DetectedCorners& corners,
                                            double tolerance_px = 1.0,
                                            double tolerance_squares = 0.12);
+
+/// Whether the chessboard of `corners` (a full rows x cols grid found in `image`, 8-bit, 1,
+/// 3 or 4 channels) goes on past the corners found, i.e. the board is larger than the
+/// pattern: the inner-corner counts (cols, rows) of the larger board seen, in the
+/// detection's numbering; nullopt when it is not (or the squares cannot be told apart).
+/// Along each side, the ring of cells between one and two squares beyond the outermost
+/// corners is sampled at its cell centres (placed by the homography of the three rows or
+/// columns of corners nearest that side): past a board of exactly the pattern lies its
+/// white margin, past a larger one another row of squares. A side whose ring alternates as
+/// the board's squares do (at least 3 cells in the image, 80% of them on the side of the
+/// board's mid grey their place calls for, light and dark apart by half the board's
+/// contrast) adds a corner row or column, and each further ring that alternates one more
+/// (up to 4 per side). DetectOptions::check_larger_pattern runs it on every board.
+std::optional<cv::Size> larger_board_pattern(const cv::Mat& image, const DetectedCorners& corners);
 
 /// The board points (col * square, row * square) and pixels of a detection.
 View to_view(const DetectedCorners& corners, double square = 1.0);
@@ -188,6 +235,11 @@ struct DetectDirResult {
   std::vector<IoError> warnings;
   /// Entries that are not images by their extension and were not read.
   std::vector<std::string> notes;
+  /// Set when a chessboard found goes on past the pattern's corners on one or more sides
+  /// (DetectOptions::check_larger_pattern): the board is probably larger than the pattern,
+  /// by one corner row or column per such side. Names the first such image (in the views'
+  /// order) and the likely pattern; the views are kept (a warning, not an error).
+  std::optional<IoError> pattern_warning;
   /// The reference size: the one most readable images share (on a tie, the first such
   /// image's); images of other sizes are skipped with a warning. 0 when none is readable.
   int image_width = 0;
