@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -73,13 +74,18 @@ double board_unit(const RigObservations& rig) {
 SE3 robust_average(const std::vector<SE3>& samples) {
   const size_t n = samples.size();
   if (n == 1) return samples[0];
-  // The medoid: least sum of rotation angles plus translation distances (relative).
+  // The medoid: least sum of rotation angles plus translation distances (relative), among
+  // at most kCandidates samples spread over the list (a start for Weiszfeld's iteration,
+  // which goes to the median whatever the start; every sample of a 1,000-frame rig would
+  // cost a million rotation logarithms).
+  constexpr size_t kCandidates = 32;
   double scale = 0.0;
   for (const SE3& s : samples) scale = std::max(scale, s.translation().norm());
   scale = scale > 0.0 ? scale : 1.0;
   size_t medoid = 0;
   double best = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < n; ++i) {
+  const size_t stride = (n + kCandidates - 1) / kCandidates;
+  for (size_t i = 0; i < n; i += stride) {
     double sum = 0.0;
     for (size_t j = 0; j < n; ++j) {
       sum += so3_log(samples[i].quaternion().conjugate() * samples[j].quaternion()).norm() +
@@ -215,80 +221,129 @@ bool view_residuals(const CameraState& camera, const SE3& T_ref_board, const Vie
 
 // The Gauss-Newton normal equations of the joint problem at the current point with the
 // frame poses eliminated (the Schur complement; docs/method.md, "Rigs"), over the
-// parameters [each camera's free directions; each non-reference T_cam_ref tangent]. One
-// pass over the frames, so linear in their number.
+// parameters x = [each camera's free directions; each non-reference T_cam_ref tangent]:
+//   S = H_xx - sum_f H_xf H_ff^-1 H_fx,   b = g_x - sum_f H_xf H_ff^-1 g_f
+// for r = projected - observed over the inliers, the tangents [rho; phi] of left
+// perturbations. One pass over the frames (linear in their number), shared out in fixed
+// chunks of frames whose sums are added in chunk order: the same bits on any number of
+// threads. With `keep_frames`, each frame's blocks stay for the back-substitution of a
+// Gauss-Newton step.
+struct RigFrameBlocks {
+  Eigen::LDLT<Eigen::Matrix<double, 6, 6>> H_ff;
+  Eigen::MatrixXd H_xf;  // size x 6
+  Vector6d g_f = Vector6d::Zero();
+};
+
 struct RigSystem {
   bool ok = false;
   Eigen::MatrixXd S;
+  Eigen::VectorXd b;
   double ssr = 0.0;
-  int num_points = 0;
+  std::vector<RigFrameBlocks> frames;  // Per frame, with keep_frames (empty for unused ones).
 };
 
 RigSystem rig_system(const std::vector<CameraState>& cameras,
                      const std::vector<std::vector<Observation>>& frame_observations,
-                     const std::vector<SE3>& T_ref_board, const RigObservations& rig, int size) {
+                     const std::vector<SE3>& T_ref_board, const RigObservations& rig, int size,
+                     int num_threads, bool keep_frames) {
   RigSystem system;
-  system.S.setZero(size, size);
-  Eigen::MatrixXd H_xf(size, 6);
+  if (keep_frames) system.frames.resize(frame_observations.size());
+  struct Partial {
+    Eigen::MatrixXd S;
+    Eigen::VectorXd b;
+    double ssr = 0.0;
+    bool ok = true;
+  };
+  const size_t num_frames = frame_observations.size();
+  std::vector<Partial> partials((num_frames + detail::kViewsPerChunk - 1) / detail::kViewsPerChunk);
   using Local = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCameraParams + 6,
                               kMaxCameraParams + 6>;
   using LocalFrame = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxCameraParams + 6, 6>;
-  for (size_t f = 0; f < frame_observations.size(); ++f) {
-    if (frame_observations[f].empty()) continue;
-    H_xf.setZero();
-    Eigen::Matrix<double, 6, 6> H_ff = Eigen::Matrix<double, 6, 6>::Zero();
-    const Eigen::Matrix3d R_ref_board = T_ref_board[f].rotation();
-    for (const Observation& o : frame_observations[f]) {
-      const CameraState& camera = cameras[static_cast<size_t>(o.camera)];
-      const View& view = rig.cameras[static_cast<size_t>(o.camera)].views[static_cast<size_t>(o.view)];
-      const std::vector<char>& inlier = camera.inlier[static_cast<size_t>(o.view)];
-      const int k = static_cast<int>(camera.basis.cols());
-      const bool has_pose = camera.pose_offset >= 0;
-      const int local = k + (has_pose ? 6 : 0);
-      Local H_ll = Local::Zero(local, local);
-      LocalFrame H_lf = LocalFrame::Zero(local, 6);
-      const Eigen::Matrix3d R_cam_ref = camera.T_cam_ref.rotation();
-      Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCameraParams + 6> J_l(2, local);
-      ParamJacobian J_params;
-      Eigen::Matrix<double, 2, 3> J_point;
-      for (size_t i = 0; i < view.board_points.size(); ++i) {
-        if (!inlier[i]) continue;
-        const Eigen::Vector2d& b = view.board_points[i];
-        const Eigen::Vector3d p_ref = R_ref_board * Eigen::Vector3d(b.x(), b.y(), 0.0) +
-                                      T_ref_board[f].translation();
-        const Eigen::Vector3d p_cam = R_cam_ref * p_ref + camera.T_cam_ref.translation();
-        Eigen::Vector2d pixel;
-        if (!project_with_model(camera.model, camera.params.data(), p_cam, &pixel, &J_params,
-                                &J_point)) {
-          return system;
+  using LocalVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCameraParams + 6, 1>;
+  detail::parallel_over_views(num_frames, num_threads, [&](int chunk, size_t begin, size_t end) {
+    Partial& partial = partials[static_cast<size_t>(chunk)];
+    partial.S.setZero(size, size);
+    partial.b.setZero(size);
+    Eigen::MatrixXd H_xf(size, 6);
+    for (size_t f = begin; f < end; ++f) {
+      if (frame_observations[f].empty()) continue;
+      H_xf.setZero();
+      Eigen::Matrix<double, 6, 6> H_ff = Eigen::Matrix<double, 6, 6>::Zero();
+      Vector6d g_f = Vector6d::Zero();
+      const Eigen::Matrix3d R_ref_board = T_ref_board[f].rotation();
+      for (const Observation& o : frame_observations[f]) {
+        const CameraState& camera = cameras[static_cast<size_t>(o.camera)];
+        const View& view = rig.cameras[static_cast<size_t>(o.camera)].views[static_cast<size_t>(o.view)];
+        const std::vector<char>& inlier = camera.inlier[static_cast<size_t>(o.view)];
+        const int k = static_cast<int>(camera.basis.cols());
+        const bool has_pose = camera.pose_offset >= 0;
+        const int local = k + (has_pose ? 6 : 0);
+        Local H_ll = Local::Zero(local, local);
+        LocalFrame H_lf = LocalFrame::Zero(local, 6);
+        LocalVector g_l = LocalVector::Zero(local);
+        const Eigen::Matrix3d R_cam_ref = camera.T_cam_ref.rotation();
+        Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCameraParams + 6> J_l(2, local);
+        ParamJacobian J_params;
+        Eigen::Matrix<double, 2, 3> J_point;
+        for (size_t i = 0; i < view.board_points.size(); ++i) {
+          if (!inlier[i]) continue;
+          const Eigen::Vector2d& b = view.board_points[i];
+          const Eigen::Vector3d p_ref = R_ref_board * Eigen::Vector3d(b.x(), b.y(), 0.0) +
+                                        T_ref_board[f].translation();
+          const Eigen::Vector3d p_cam = R_cam_ref * p_ref + camera.T_cam_ref.translation();
+          Eigen::Vector2d pixel;
+          if (!project_with_model(camera.model, camera.params.data(), p_cam, &pixel, &J_params,
+                                  &J_point)) {
+            partial.ok = false;
+            return;
+          }
+          const Eigen::Vector2d r = pixel - view.image_points[i];
+          // Coefficient-wise (lazy) products: these matrices are at most 2 x 22, where
+          // Eigen's blocked product for dynamic sizes costs more than the arithmetic.
+          if (k > 0) J_l.leftCols(k).noalias() = J_params.lazyProduct(camera.basis);
+          if (has_pose) {
+            J_l.block<2, 3>(0, k) = J_point;
+            J_l.block<2, 3>(0, k + 3) = -J_point * skew(p_cam);
+          }
+          const Eigen::Matrix<double, 2, 3> J_ref = J_point * R_cam_ref;
+          Eigen::Matrix<double, 2, 6> J_f;
+          J_f.leftCols<3>() = J_ref;
+          J_f.rightCols<3>() = -J_ref * skew(p_ref);
+          H_ll.noalias() += J_l.transpose().lazyProduct(J_l);
+          H_lf.noalias() += J_l.transpose().lazyProduct(J_f);
+          H_ff.noalias() += J_f.transpose() * J_f;
+          g_l.noalias() += J_l.transpose().lazyProduct(r);
+          g_f.noalias() += J_f.transpose() * r;
+          partial.ssr += r.squaredNorm();
         }
-        if (k > 0) J_l.leftCols(k) = J_params * camera.basis;
-        if (has_pose) {
-          J_l.block<2, 3>(0, k) = J_point;
-          J_l.block<2, 3>(0, k + 3) = -J_point * skew(p_cam);
+        // Scatter the local blocks into the camera's and its pose's rows.
+        const auto row = [&](int l) { return l < k ? camera.offset + l : camera.pose_offset + (l - k); };
+        for (int a = 0; a < local; ++a) {
+          H_xf.row(row(a)) += H_lf.row(a);
+          partial.b[row(a)] += g_l[a];
+          for (int c = 0; c < local; ++c) partial.S(row(a), row(c)) += H_ll(a, c);
         }
-        const Eigen::Matrix<double, 2, 3> J_ref = J_point * R_cam_ref;
-        Eigen::Matrix<double, 2, 6> J_f;
-        J_f.leftCols<3>() = J_ref;
-        J_f.rightCols<3>() = -J_ref * skew(p_ref);
-        H_ll.noalias() += J_l.transpose() * J_l;
-        H_lf.noalias() += J_l.transpose() * J_f;
-        H_ff.noalias() += J_f.transpose() * J_f;
-        system.ssr += (pixel - view.image_points[i]).squaredNorm();
-        ++system.num_points;
       }
-      // Scatter the local blocks into the camera's and its pose's rows.
-      const auto row = [&](int l) { return l < k ? camera.offset + l : camera.pose_offset + (l - k); };
-      for (int a = 0; a < local; ++a) {
-        H_xf.row(row(a)) += H_lf.row(a);
-        for (int c = 0; c < local; ++c) system.S(row(a), row(c)) += H_ll(a, c);
+      const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H_ff);
+      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+        partial.ok = false;
+        return;
       }
+      const Eigen::Matrix<double, 6, Eigen::Dynamic> H_ff_inv_H_fx = ldlt.solve(H_xf.transpose());
+      partial.S.noalias() -= H_xf * H_ff_inv_H_fx;
+      partial.b.noalias() -= H_ff_inv_H_fx.transpose() * g_f;
+      if (keep_frames) system.frames[f] = {ldlt, H_xf, g_f};
     }
-    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H_ff);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return system;
-    system.S.noalias() -= H_xf * ldlt.solve(H_xf.transpose());
+  });
+  system.S.setZero(size, size);
+  system.b.setZero(size);
+  for (const Partial& partial : partials) {
+    if (!partial.ok) return system;
+    system.S += partial.S;
+    system.b += partial.b;
+    system.ssr += partial.ssr;
   }
-  system.ok = system.S.allFinite() && std::isfinite(system.ssr);
+  system.ok = system.S.allFinite() && system.b.allFinite() && std::isfinite(system.ssr);
   return system;
 }
 
@@ -312,6 +367,93 @@ bool invert(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse, int* weakest) {
              eigen.eigenvalues().cwiseInverse().asDiagonal() * eigen.eigenvectors().transpose() *
              scale.asDiagonal();
   return inverse->allFinite();
+}
+
+// Gauss-Newton on the joint problem from a point near its minimum, without Ceres, as
+// detail::gauss_newton_polish does for one camera: each step solves the reduced system and
+// back-substitutes the frame poses. Stops at the minimum as the tolerances define it (a
+// relative step below `parameter_tolerance`, or a predicted decrease of the sum of squares
+// below `function_tolerance` of it) and returns true, with `*final_system` the system of
+// the last step's start and `*iterations` the steps taken; false, with every camera, pose
+// and frame as it was, if a step fails to lower the cost, the system is singular (Ceres'
+// damped steps are the way on from there) or `max_iterations` do not reach the minimum.
+bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observations,
+                      const RigObservations& rig, int size, const CalibrationOptions& solver,
+                      std::vector<CameraState>* cameras, std::vector<SE3>* T_ref_board,
+                      std::optional<RigSystem>* final_system, int* iterations) {
+  std::vector<CameraParams> start_params;
+  std::vector<SE3> start_T_cam_ref;
+  for (const CameraState& camera : *cameras) {
+    start_params.push_back(camera.params);
+    start_T_cam_ref.push_back(camera.T_cam_ref);
+  }
+  const std::vector<SE3> start_T_ref_board = *T_ref_board;
+  const auto give_up = [&] {
+    for (size_t c = 0; c < cameras->size(); ++c) {
+      (*cameras)[c].params = start_params[c];
+      (*cameras)[c].T_cam_ref = start_T_cam_ref[c];
+    }
+    *T_ref_board = start_T_ref_board;
+    return false;
+  };
+  double previous_ssr = std::numeric_limits<double>::infinity();
+  for (int iteration = 0; iteration < solver.max_iterations; ++iteration) {
+    *iterations = iteration;
+    RigSystem system = rig_system(*cameras, frame_observations, *T_ref_board, rig, size,
+                                  solver.num_threads, true);
+    if (!system.ok || !(system.ssr <= previous_ssr * (1.0 + 1e-12))) return give_up();
+    Eigen::MatrixXd inverse;
+    int weakest = -1;
+    if (!invert(system.S, &inverse, &weakest)) return give_up();
+    const Eigen::VectorXd dx = size > 0 ? Eigen::VectorXd(-inverse * system.b) : Eigen::VectorXd();
+    // g^T H^-1 g by blocks: the reduced part plus each frame's.
+    double predicted_decrease = size > 0 ? -dx.dot(system.b) : 0.0;
+    double step_norm = 0.0;
+    std::vector<CameraParams> camera_steps(cameras->size());
+    for (size_t c = 0; c < cameras->size(); ++c) {
+      const CameraState& camera = (*cameras)[c];
+      const int k = static_cast<int>(camera.basis.cols());
+      camera_steps[c] = k > 0 ? CameraParams(camera.basis * dx.segment(camera.offset, k))
+                              : CameraParams(CameraParams::Zero(camera.params.size()));
+      step_norm = std::max(
+          step_norm, camera_steps[c].cwiseQuotient(camera.params.cwiseAbs().cwiseMax(1.0)).norm());
+      if (camera.pose_offset >= 0) {
+        step_norm = std::max(step_norm, dx.segment<6>(camera.pose_offset).norm());
+      }
+    }
+    std::vector<Vector6d> frame_steps(T_ref_board->size(), Vector6d::Zero());
+    for (size_t f = 0; f < frame_observations.size(); ++f) {
+      if (frame_observations[f].empty()) continue;
+      const RigFrameBlocks& blocks = system.frames[f];
+      frame_steps[f] = -blocks.H_ff.solve(
+          size > 0 ? Vector6d(blocks.g_f + blocks.H_xf.transpose() * dx) : blocks.g_f);
+      step_norm = std::max(step_norm, frame_steps[f].norm());
+      predicted_decrease += blocks.g_f.dot(blocks.H_ff.solve(blocks.g_f));
+    }
+    if (!std::isfinite(step_norm) || !std::isfinite(predicted_decrease)) return give_up();
+    system.frames.clear();  // Not needed any more: the covariance uses S alone.
+    if (step_norm < solver.parameter_tolerance) {  // At the minimum, to the tolerance.
+      *final_system = std::move(system);
+      return true;
+    }
+    for (size_t c = 0; c < cameras->size(); ++c) {
+      CameraState& camera = (*cameras)[c];
+      camera.params += camera_steps[c];
+      if (camera.pose_offset >= 0) {
+        camera.T_cam_ref = SE3::exp(dx.segment<6>(camera.pose_offset)) * camera.T_cam_ref;
+      }
+    }
+    for (size_t f = 0; f < frame_observations.size(); ++f) {
+      if (!frame_observations[f].empty()) (*T_ref_board)[f] = SE3::exp(frame_steps[f]) * (*T_ref_board)[f];
+    }
+    *iterations = iteration + 1;
+    if (predicted_decrease <= solver.function_tolerance * system.ssr) {
+      *final_system = std::move(system);
+      return true;
+    }
+    previous_ssr = system.ssr;
+  }
+  return give_up();
 }
 
 std::string join(const std::vector<std::string>& names) {
@@ -669,15 +811,43 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       if (!frame_observations[f].empty()) T_ref_board[f] = SE3::from_parameters(&frame_blocks[7 * f]);
     }
   };
+  const auto load_blocks = [&] {
+    for (size_t c = 0; c < num_cameras; ++c) {
+      camera_blocks[c] = cameras[c].params;
+      cameras[c].T_cam_ref.to_parameters(pose_blocks[c].data());
+    }
+    for (size_t f = 0; f < num_frames; ++f) {
+      if (!frame_observations[f].empty()) T_ref_board[f].to_parameters(&frame_blocks[7 * f]);
+    }
+  };
+  // The joint least-squares fit on the current inliers. The start (each camera alone, the
+  // poses averaged) is next to the minimum: Gauss-Newton on the reduced system reaches it
+  // in a few steps, each one pass over the frames, and leaves the system of the covariance.
+  // Ceres (Levenberg-Marquardt, damped) from the same start where Gauss-Newton fails (a step
+  // that does not lower the cost, or a singular system such as a ds camera at xi = 0).
+  std::string solver_message;
+  std::optional<RigSystem> final_system;
   const auto solve = [&] {
+    int gauss_newton_iterations = 0;
+    final_system.reset();
+    if (rig_gauss_newton(frame_observations, rig, size, solver, &cameras, &T_ref_board,
+                         &final_system, &gauss_newton_iterations)) {
+      result.iterations += gauss_newton_iterations;
+      result.converged = true;
+      solver_message = "Gauss-Newton on the reduced system: converged in " +
+                       std::to_string(gauss_newton_iterations) + " steps";
+      return;
+    }
+    final_system.reset();
+    load_blocks();
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options, &problem, &summary);
     read_back();
     result.iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
     result.converged = summary.termination_type == ceres::CONVERGENCE;
-    return summary;
+    solver_message = summary.message;
   };
-  ceres::Solver::Summary summary = solve();
+  solve();
 
   // --- Outliers, per camera: each camera's own robust sigma, to a fixed point ---
   std::vector<Eigen::Vector2d> residuals;
@@ -745,7 +915,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       settled = true;
       break;
     }
-    summary = solve();
+    solve();
   }
   if (!settled) {
     result.warnings.push_back("outlier rejection in the joint solve did not settle in " +
@@ -804,7 +974,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     calibration.stages.push_back({"rig", calibration.rms_px});
     calibration.iterations = result.iterations;
     calibration.converged = result.converged;
-    calibration.solver_message = summary.message;
+    calibration.solver_message = solver_message;
     result.cameras[c].rms_px = calibration.rms_px;
     result.cameras[c].T_cam_ref = cameras[c].T_cam_ref;
     ssr += camera_ssr[c];
@@ -839,13 +1009,16 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   if (!result.converged) {
     return fail(std::move(result), Status::kNoConvergence,
                 "the joint solve did not converge in " + std::to_string(result.iterations) +
-                    " iterations (" + summary.message + ")",
+                    " iterations (" + solver_message + ")",
                 start);
   }
 
   // --- Covariance, the frame poses eliminated: sigma^2 S^-1, sigma^2 = SSR / (2N - p) ---
   result.num_free_parameters = size + 6 * used_frames;
-  RigSystem system = rig_system(cameras, frame_observations, T_ref_board, rig, size);
+  const int threads = solver.num_threads;
+  RigSystem system = final_system ? std::move(*final_system)
+                                  : rig_system(cameras, frame_observations, T_ref_board, rig,
+                                               size, threads, false);
   Eigen::MatrixXd inverse;
   int weakest = -1;
   bool inverted = system.ok && invert(system.S, &inverse, &weakest);
@@ -887,7 +1060,8 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
         held[c].pose_offset = held_size;
         held_size += 6;
       }
-      const RigSystem held_system = rig_system(held, frame_observations, T_ref_board, rig, held_size);
+      const RigSystem held_system =
+          rig_system(held, frame_observations, T_ref_board, rig, held_size, threads, false);
       int held_weakest = -1;
       if (held_system.ok && invert(held_system.S, &inverse, &held_weakest)) {
         inverted = true;
