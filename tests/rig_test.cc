@@ -94,6 +94,51 @@ TEST(RigCostTest, JacobiansMatchNumericDifferentiation) {
   EXPECT_TRUE(checker.Probe(parameters, 1e-5, &results)) << results.error_log;
 }
 
+// The rig's cost is the single camera's at T_cam_board = T_cam_ref * T_ref_board: the same
+// residuals, bit for bit, and the composition's Jacobians against central differences.
+TEST(RigCostTest, IsTheSingleCameraCostAtTheComposedPose) {
+  const Camera camera = rig_camera(1);
+  const std::vector<Eigen::Vector2d> board = {{0.0, 0.0}, {1.0, 0.5}, {-0.7, 1.2}};
+  const std::vector<Eigen::Vector2d> image = {{500.0, 500.0}, {530.0, 520.0}, {480.0, 560.0}};
+  const SE3 T_cam_ref(so3_exp(Eigen::Vector3d(0.1, -0.2, 0.05)), Eigen::Vector3d(-0.4, 0.1, 0.2));
+  const SE3 T_ref_board(so3_exp(Eigen::Vector3d(0.3, 0.2, -0.1)), Eigen::Vector3d(0.2, -0.3, 6.0));
+  std::array<double, 7> a{}, b{}, composed{}, expected{};
+  T_cam_ref.to_parameters(a.data());
+  T_ref_board.to_parameters(b.data());
+  Eigen::Matrix<double, 7, 7, Eigen::RowMajor> J_a, J_b;
+  compose_pose_parameters(a.data(), b.data(), composed.data(), J_a.data(), J_b.data());
+  (T_cam_ref * T_ref_board).to_parameters(expected.data());
+  const double sign = composed[3] * expected[3] < 0.0 ? -1.0 : 1.0;  // q and -q
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_NEAR(composed[i], (i < 4 ? sign : 1.0) * expected[i], 1e-14) << i;
+  }
+  // The composition is a polynomial in the 7-vectors: central differences are exact to
+  // rounding, off the unit sphere too.
+  const double h = 1e-6;
+  for (int j = 0; j < 7; ++j) {
+    for (int which = 0; which < 2; ++which) {
+      std::array<double, 7> plus_a = a, minus_a = a, plus_b = b, minus_b = b;
+      (which == 0 ? plus_a : plus_b)[j] += h;
+      (which == 0 ? minus_a : minus_b)[j] -= h;
+      std::array<double, 7> plus{}, minus{};
+      compose_pose_parameters(plus_a.data(), plus_b.data(), plus.data(), nullptr, nullptr);
+      compose_pose_parameters(minus_a.data(), minus_b.data(), minus.data(), nullptr, nullptr);
+      for (int i = 0; i < 7; ++i) {
+        EXPECT_NEAR((which == 0 ? J_a : J_b)(i, j), (plus[i] - minus[i]) / (2.0 * h), 1e-8)
+            << (which == 0 ? "T_ab" : "T_bc") << " d" << i << "/d" << j;
+      }
+    }
+  }
+  const RigViewCost rig_cost(camera.model(), board, image);
+  const ViewReprojectionCost view_cost(camera.model(), board, image);
+  const double* rig_parameters[] = {camera.params().data(), a.data(), b.data()};
+  const double* view_parameters[] = {camera.params().data(), composed.data()};
+  std::vector<double> rig_residuals(6), view_residuals(6);
+  ASSERT_TRUE(rig_cost.Evaluate(rig_parameters, rig_residuals.data(), nullptr));
+  ASSERT_TRUE(view_cost.Evaluate(view_parameters, view_residuals.data(), nullptr));
+  EXPECT_EQ(rig_residuals, view_residuals);
+}
+
 TEST(RigTest, StereoExactRecoveryWithoutNoise) {
   SyntheticRigOptions so;
   so.num_frames = 24;

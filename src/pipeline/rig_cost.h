@@ -1,6 +1,9 @@
 // The reprojection cost of one camera's view of one frame in a rig: the board point P
 // seen by camera c in frame f is project_c(T_cam_ref * T_ref_board * P) (docs/method.md,
-// "Rigs"). Internal (src/), not part of the installed interface.
+// "Rigs"). It is the single camera's cost (ViewReprojectionCost) at the composed pose
+// T_cam_board = T_cam_ref * T_ref_board, with the chain rule through the composition:
+// one projection cost for one camera and for a rig. Internal (src/), not part of the
+// installed interface.
 #pragma once
 
 #include <vector>
@@ -9,30 +12,38 @@
 #include <Eigen/Core>
 
 #include "camcalib/models/models.h"
+#include "pipeline/cost.h"
 
 namespace camcalib {
 
-/// Parameters: the camera's (model's count), T_cam_ref and T_ref_board as 7-vectors
-/// [qx qy qz qw tx ty tz]. Residuals: 2 per point, projected minus observed, each scaled by
-/// its sqrt weight. The pose Jacobians are d r / d delta (left perturbations, as for
-/// SE3Manifold) times SE3Manifold::MinusJacobian, a left inverse of its PlusJacobian, so
-/// that Ceres' product with PlusJacobian is exactly d r / d delta:
-///   d P_cam / d delta_cam_ref   = [ I, -[P_cam]_x ]
-///   d P_cam / d delta_ref_board = R_cam_ref [ I, -[P_ref]_x ]
-/// The reference camera's views use ViewReprojectionCost (T_cam_ref is the identity).
+/// T_a_c = T_a_b * T_b_c on the 7-vectors [qx qy qz qw tx ty tz] of SE3Manifold, in the
+/// arithmetic of ReprojectionCost's rotation (R(q) p = p + 2 w (v x p) + 2 v x (v x p),
+/// q = (w, v)): q_ac = q_ab q_bc (not renormalised: unit to rounding for unit inputs),
+/// t_ac = R(q_ab) t_bc + t_ab. `J_ab` and `J_bc`, if not null, receive the 7 x 7 row-major
+/// Jacobians of T_a_c's 7-vector w.r.t. each input's. Along the manifold (unit
+/// quaternions) the composition is exact, so (d cost / d T_a_c) J_ab PlusJacobian(T_a_b) is
+/// the cost's derivative w.r.t. T_a_b's tangent.
+void compose_pose_parameters(const double* T_ab, const double* T_bc, double* T_ac, double* J_ab,
+                             double* J_bc);
+
+/// Parameters: the camera's (model's count), T_cam_ref and T_ref_board as 7-vectors.
+/// Residuals: 2 per point, projected minus observed, each scaled by its sqrt weight, exactly
+/// ViewReprojectionCost's at T_cam_board = T_cam_ref * T_ref_board; the pose Jacobians are
+/// its pose Jacobian times those of the composition (ambient, as Ceres multiplies them by
+/// SE3Manifold::PlusJacobian). The reference camera's views use ViewReprojectionCost itself
+/// (T_cam_ref is the identity, not a parameter).
 class RigViewCost final : public ceres::CostFunction {
  public:
   RigViewCost(CameraModel model, const std::vector<Eigen::Vector2d>& board_points,
               const std::vector<Eigen::Vector2d>& image_points);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
-  std::vector<double>& sqrt_weights() { return sqrt_weights_; }
+  /// sqrt(w_i) per point, those of the single camera's cost.
+  std::vector<double>& sqrt_weights() { return view_.sqrt_weights(); }
 
  private:
-  CameraModel model_;
-  int num_params_;
-  std::vector<Eigen::Vector4d> points_;  // (X, Y, u, v)
-  std::vector<double> sqrt_weights_;
+  ViewReprojectionCost view_;
+  int num_points_;
 };
 
 }  // namespace camcalib
