@@ -5,6 +5,8 @@
 // failures (cameras not connected, malformed input).
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <memory>
 #include <random>
 
 #include <ceres/gradient_checker.h>
@@ -228,6 +230,85 @@ TEST(RigTest, DroppedViewsAreInNoPointCount) {
   EXPECT_EQ(result.num_points, total);
 }
 
+// The joint solve (Gauss-Newton on the reduced system) stops at the minimum Ceres finds:
+// a Ceres problem of the same costs, started at calibrate_rig()'s answer and solved to
+// tight tolerances, moves no parameter by more than 1e-6 of its standard deviation.
+TEST(RigTest, JointSolveEndsAtTheLeastSquaresMinimum) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  so.noise_px = 0.3;
+  const SyntheticRig rig = stereo(so);
+  RigOptions options = rig_options(rig);
+  for (CalibrationOptions& o : options.cameras) o.reject_outliers = false;
+  const RigResult result = calibrate_rig(rig.noisy, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_NE(result.cameras[1].calibration.solver_message.find("Gauss-Newton"), std::string::npos)
+      << result.cameras[1].calibration.solver_message;
+
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  SE3Manifold se3;
+  std::vector<CameraParams> params;
+  for (const RigCameraResult& c : result.cameras) params.push_back(c.calibration.camera.params());
+  std::array<double, 7> T_cam_ref{};
+  result.cameras[1].T_cam_ref.to_parameters(T_cam_ref.data());
+  std::vector<std::array<double, 7>> frames(result.frames.size());
+  std::deque<ViewReprojectionCost> reference_costs;
+  std::deque<RigViewCost> rig_costs;
+  for (size_t c = 0; c < 2; ++c) {
+    const RigCameraObservations& camera = rig.noisy.cameras[c];
+    for (size_t k = 0; k < camera.views.size(); ++k) {
+      const size_t f = static_cast<size_t>(camera.frames[k]);
+      ASSERT_TRUE(result.frames[f].used);
+      result.frames[f].T_ref_board.to_parameters(frames[f].data());
+      const View& view = camera.views[k];
+      if (c == 0) {
+        reference_costs.emplace_back(rig.cameras[c].model(), view.board_points, view.image_points);
+        problem.AddResidualBlock(&reference_costs.back(), nullptr, params[c].data(), frames[f].data());
+      } else {
+        rig_costs.emplace_back(rig.cameras[c].model(), view.board_points, view.image_points);
+        problem.AddResidualBlock(&rig_costs.back(), nullptr, params[c].data(), T_cam_ref.data(),
+                                 frames[f].data());
+      }
+      problem.SetManifold(frames[f].data(), &se3);
+    }
+  }
+  problem.SetManifold(T_cam_ref.data(), &se3);
+  std::vector<std::unique_ptr<ceres::SubsetManifold>> no_skew;
+  for (size_t c = 0; c < 2; ++c) {
+    no_skew.push_back(std::make_unique<ceres::SubsetManifold>(static_cast<int>(params[c].size()),
+                                                              std::vector<int>{kSkew}));
+    problem.SetManifold(params[c].data(), no_skew.back().get());
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_SCHUR;
+  solver.function_tolerance = 1e-15;
+  solver.gradient_tolerance = 1e-14;
+  solver.parameter_tolerance = 1e-12;
+  solver.max_num_iterations = 50;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  for (size_t c = 0; c < 2; ++c) {
+    const CalibrationResult& cal = result.cameras[c].calibration;
+    for (int i = 0; i < cal.camera.num_params(); ++i) {
+      if (!cal.estimated[static_cast<size_t>(i)]) continue;
+      EXPECT_LT(std::abs(params[c][i] - cal.camera.params()[i]), 1e-6 * cal.std_dev[i])
+          << "camera " << c << " " << cal.camera.param_name(i);
+    }
+  }
+  const SE3 moved = SE3::from_parameters(T_cam_ref.data());
+  const Eigen::Vector3d dphi =
+      so3_log(moved.quaternion() * result.cameras[1].T_cam_ref.quaternion().conjugate());
+  const Eigen::Vector3d dt = moved.translation() - result.cameras[1].T_cam_ref.translation();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(std::abs(dphi[i]) * 180.0 / M_PI, 1e-6 * result.cameras[1].T_cam_ref_std_dev[i]) << i;
+    EXPECT_LT(std::abs(dt[i]), 1e-6 * result.cameras[1].T_cam_ref_std_dev[3 + i]) << i;
+  }
+}
+
 // Each camera's result carries the rig's noise, not its solo run's, and no mean-pcam block
 // (the solo one was of other board units and another fit): projection_uncertainty() says
 // not available.
@@ -283,6 +364,9 @@ TEST(RigTest, DoubleSphereAtXiZeroHoldsXiForTheCovariance) {
   }
   EXPECT_TRUE(warned);
   EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 1e-6);
+  // S is singular at xi = 0: Gauss-Newton gives up and Ceres' damped steps (the rig's
+  // composed cost) reach the minimum.
+  EXPECT_EQ(ds.solver_message.find("Gauss-Newton"), std::string::npos) << ds.solver_message;
 }
 
 // A view the solo fit explains (its pose absorbs a 4 px shift of every corner) but the
