@@ -5,7 +5,6 @@
 #include <cmath>
 #include <deque>
 #include <memory>
-#include <optional>
 #include <set>
 #include <sstream>
 
@@ -227,7 +226,11 @@ bool view_residuals(const CameraState& camera, const SE3& T_ref_board, const Vie
 // perturbations. One pass over the frames (linear in their number), shared out in fixed
 // chunks of frames whose sums are added in chunk order: the same bits on any number of
 // threads. With `keep_frames`, each frame's blocks stay for the back-substitution of a
-// Gauss-Newton step.
+// Gauss-Newton step. With `per_camera`, each camera's part of S with the frames
+// eliminated, R_c = sum_f E_f^T H_c,f E_f, E_f = [I; -H_ff^-1 H_fx] (the normal matrix of
+// its residuals after the frame poses are profiled out: sum_c R_c = S), and its share of
+// the frames' degrees of freedom, sum_f tr(H_ff^-1 H_c,ff) (sum over cameras: 6 per frame),
+// for the per-camera noise of the covariance (see the covariance below).
 struct RigFrameBlocks {
   Eigen::LDLT<Eigen::Matrix<double, 6, 6>> H_ff;
   Eigen::MatrixXd H_xf;  // size x 6
@@ -240,19 +243,24 @@ struct RigSystem {
   Eigen::VectorXd b;
   double ssr = 0.0;
   std::vector<RigFrameBlocks> frames;  // Per frame, with keep_frames (empty for unused ones).
+  std::vector<Eigen::MatrixXd> R;      // Per camera, with per_camera: size x size.
+  std::vector<double> frame_leverage;  // Per camera, with per_camera.
 };
 
 RigSystem rig_system(const std::vector<CameraState>& cameras,
                      const std::vector<std::vector<Observation>>& frame_observations,
                      const std::vector<SE3>& T_ref_board, const RigObservations& rig, int size,
-                     int num_threads, bool keep_frames) {
+                     int num_threads, bool keep_frames, bool per_camera = false) {
   RigSystem system;
   if (keep_frames) system.frames.resize(frame_observations.size());
+  const size_t num_cameras = cameras.size();
   struct Partial {
     Eigen::MatrixXd S;
     Eigen::VectorXd b;
     double ssr = 0.0;
     bool ok = true;
+    std::vector<Eigen::MatrixXd> R;
+    std::vector<double> frame_leverage;
   };
   const size_t num_frames = frame_observations.size();
   std::vector<Partial> partials((num_frames + detail::kViewsPerChunk - 1) / detail::kViewsPerChunk);
@@ -260,17 +268,30 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
                               kMaxCameraParams + 6>;
   using LocalFrame = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxCameraParams + 6, 6>;
   using LocalVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCameraParams + 6, 1>;
+  // One camera's blocks in one frame, kept with per_camera until the frame is eliminated.
+  struct ObservationBlocks {
+    size_t camera = 0;
+    Eigen::MatrixXd H_xx;  // size x size, scattered
+    Eigen::MatrixXd H_xf;  // size x 6, scattered
+    Eigen::Matrix<double, 6, 6> H_ff;
+  };
   detail::parallel_over_views(num_frames, num_threads, [&](int chunk, size_t begin, size_t end) {
     Partial& partial = partials[static_cast<size_t>(chunk)];
     partial.S.setZero(size, size);
     partial.b.setZero(size);
+    if (per_camera) {
+      partial.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
+      partial.frame_leverage.assign(num_cameras, 0.0);
+    }
     Eigen::MatrixXd H_xf(size, 6);
+    std::vector<ObservationBlocks> observation_blocks;
     for (size_t f = begin; f < end; ++f) {
       if (frame_observations[f].empty()) continue;
       H_xf.setZero();
       Eigen::Matrix<double, 6, 6> H_ff = Eigen::Matrix<double, 6, 6>::Zero();
       Vector6d g_f = Vector6d::Zero();
       const Eigen::Matrix3d R_ref_board = T_ref_board[f].rotation();
+      observation_blocks.clear();
       for (const Observation& o : frame_observations[f]) {
         const CameraState& camera = cameras[static_cast<size_t>(o.camera)];
         const View& view = rig.cameras[static_cast<size_t>(o.camera)].views[static_cast<size_t>(o.view)];
@@ -280,6 +301,7 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
         const int local = k + (has_pose ? 6 : 0);
         Local H_ll = Local::Zero(local, local);
         LocalFrame H_lf = LocalFrame::Zero(local, 6);
+        Eigen::Matrix<double, 6, 6> H_ff_o = Eigen::Matrix<double, 6, 6>::Zero();
         LocalVector g_l = LocalVector::Zero(local);
         const Eigen::Matrix3d R_cam_ref = camera.T_cam_ref.rotation();
         Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCameraParams + 6> J_l(2, local);
@@ -311,7 +333,7 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
           J_f.rightCols<3>() = -J_ref * skew(p_ref);
           H_ll.noalias() += J_l.transpose().lazyProduct(J_l);
           H_lf.noalias() += J_l.transpose().lazyProduct(J_f);
-          H_ff.noalias() += J_f.transpose() * J_f;
+          H_ff_o.noalias() += J_f.transpose() * J_f;
           g_l.noalias() += J_l.transpose().lazyProduct(r);
           g_f.noalias() += J_f.transpose() * r;
           partial.ssr += r.squaredNorm();
@@ -323,6 +345,19 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
           partial.b[row(a)] += g_l[a];
           for (int c = 0; c < local; ++c) partial.S(row(a), row(c)) += H_ll(a, c);
         }
+        H_ff += H_ff_o;
+        if (per_camera) {
+          ObservationBlocks blocks;
+          blocks.camera = static_cast<size_t>(o.camera);
+          blocks.H_xx.setZero(size, size);
+          blocks.H_xf.setZero(size, 6);
+          blocks.H_ff = H_ff_o;
+          for (int a = 0; a < local; ++a) {
+            blocks.H_xf.row(row(a)) = H_lf.row(a);
+            for (int c = 0; c < local; ++c) blocks.H_xx(row(a), row(c)) = H_ll(a, c);
+          }
+          observation_blocks.push_back(std::move(blocks));
+        }
       }
       const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H_ff);
       if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
@@ -333,15 +368,31 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
       partial.S.noalias() -= H_xf * H_ff_inv_H_fx;
       partial.b.noalias() -= H_ff_inv_H_fx.transpose() * g_f;
       if (keep_frames) system.frames[f] = {ldlt, H_xf, g_f};
+      // E^T H_o E = H_xx - H_xf G - G^T H_fx + G^T H_ff G, G = H_ff^-1 H_fx (this frame's).
+      for (const ObservationBlocks& blocks : observation_blocks) {
+        const Eigen::MatrixXd H_xf_G = blocks.H_xf * H_ff_inv_H_fx;
+        partial.R[blocks.camera].noalias() +=
+            blocks.H_xx - H_xf_G - H_xf_G.transpose() +
+            H_ff_inv_H_fx.transpose() * (blocks.H_ff * H_ff_inv_H_fx);
+        partial.frame_leverage[blocks.camera] += ldlt.solve(blocks.H_ff).trace();
+      }
     }
   });
   system.S.setZero(size, size);
   system.b.setZero(size);
+  if (per_camera) {
+    system.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
+    system.frame_leverage.assign(num_cameras, 0.0);
+  }
   for (const Partial& partial : partials) {
     if (!partial.ok) return system;
     system.S += partial.S;
     system.b += partial.b;
     system.ssr += partial.ssr;
+    for (size_t c = 0; c < system.R.size(); ++c) {
+      system.R[c] += partial.R[c];
+      system.frame_leverage[c] += partial.frame_leverage[c];
+    }
   }
   system.ok = system.S.allFinite() && system.b.allFinite() && std::isfinite(system.ssr);
   return system;
@@ -373,14 +424,13 @@ bool invert(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse, int* weakest) {
 // detail::gauss_newton_polish does for one camera: each step solves the reduced system and
 // back-substitutes the frame poses. Stops at the minimum as the tolerances define it (a
 // relative step below `parameter_tolerance`, or a predicted decrease of the sum of squares
-// below `function_tolerance` of it) and returns true, with `*final_system` the system of
-// the last step's start and `*iterations` the steps taken; false, with every camera, pose
+// below `function_tolerance` of it) and returns true, with `*iterations` the steps taken; false, with every camera, pose
 // and frame as it was, if a step fails to lower the cost, the system is singular (Ceres'
 // damped steps are the way on from there) or `max_iterations` do not reach the minimum.
 bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observations,
                       const RigObservations& rig, int size, const CalibrationOptions& solver,
                       std::vector<CameraState>* cameras, std::vector<SE3>* T_ref_board,
-                      std::optional<RigSystem>* final_system, int* iterations) {
+                      int* iterations) {
   std::vector<CameraParams> start_params;
   std::vector<SE3> start_T_cam_ref;
   for (const CameraState& camera : *cameras) {
@@ -431,11 +481,7 @@ bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observa
       predicted_decrease += blocks.g_f.dot(blocks.H_ff.solve(blocks.g_f));
     }
     if (!std::isfinite(step_norm) || !std::isfinite(predicted_decrease)) return give_up();
-    system.frames.clear();  // Not needed any more: the covariance uses S alone.
-    if (step_norm < solver.parameter_tolerance) {  // At the minimum, to the tolerance.
-      *final_system = std::move(system);
-      return true;
-    }
+    if (step_norm < solver.parameter_tolerance) return true;  // At the minimum, to the tolerance.
     for (size_t c = 0; c < cameras->size(); ++c) {
       CameraState& camera = (*cameras)[c];
       camera.params += camera_steps[c];
@@ -447,10 +493,7 @@ bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observa
       if (!frame_observations[f].empty()) (*T_ref_board)[f] = SE3::exp(frame_steps[f]) * (*T_ref_board)[f];
     }
     *iterations = iteration + 1;
-    if (predicted_decrease <= solver.function_tolerance * system.ssr) {
-      *final_system = std::move(system);
-      return true;
-    }
+    if (predicted_decrease <= solver.function_tolerance * system.ssr) return true;
     previous_ssr = system.ssr;
   }
   return give_up();
@@ -822,23 +865,20 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   };
   // The joint least-squares fit on the current inliers. The start (each camera alone, the
   // poses averaged) is next to the minimum: Gauss-Newton on the reduced system reaches it
-  // in a few steps, each one pass over the frames, and leaves the system of the covariance.
+  // in a few steps, each one pass over the frames.
   // Ceres (Levenberg-Marquardt, damped) from the same start where Gauss-Newton fails (a step
   // that does not lower the cost, or a singular system such as a ds camera at xi = 0).
   std::string solver_message;
-  std::optional<RigSystem> final_system;
   const auto solve = [&] {
     int gauss_newton_iterations = 0;
-    final_system.reset();
     if (rig_gauss_newton(frame_observations, rig, size, solver, &cameras, &T_ref_board,
-                         &final_system, &gauss_newton_iterations)) {
+                         &gauss_newton_iterations)) {
       result.iterations += gauss_newton_iterations;
       result.converged = true;
       solver_message = "Gauss-Newton on the reduced system: converged in " +
                        std::to_string(gauss_newton_iterations) + " steps";
       return;
     }
-    final_system.reset();
     load_blocks();
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options, &problem, &summary);
@@ -1013,12 +1053,11 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
                 start);
   }
 
-  // --- Covariance, the frame poses eliminated: sigma^2 S^-1, sigma^2 = SSR / (2N - p) ---
+  // --- Covariance, the frame poses eliminated, each camera with its own pixel noise ---
   result.num_free_parameters = size + 6 * used_frames;
   const int threads = solver.num_threads;
-  RigSystem system = final_system ? std::move(*final_system)
-                                  : rig_system(cameras, frame_observations, T_ref_board, rig,
-                                               size, threads, false);
+  RigSystem system =
+      rig_system(cameras, frame_observations, T_ref_board, rig, size, threads, false, true);
   Eigen::MatrixXd inverse;
   int weakest = -1;
   bool inverted = system.ok && invert(system.S, &inverse, &weakest);
@@ -1060,11 +1099,12 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
         held[c].pose_offset = held_size;
         held_size += 6;
       }
-      const RigSystem held_system =
-          rig_system(held, frame_observations, T_ref_board, rig, held_size, threads, false);
+      RigSystem held_system =
+          rig_system(held, frame_observations, T_ref_board, rig, held_size, threads, false, true);
       int held_weakest = -1;
       if (held_system.ok && invert(held_system.S, &inverse, &held_weakest)) {
         inverted = true;
+        system = std::move(held_system);
         for (size_t c = 0; c < num_cameras; ++c) {
           cameras[c].basis = held[c].basis;
           cameras[c].offset = held[c].offset;
@@ -1098,24 +1138,52 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     result.warnings.push_back("no redundancy (2 x points <= free parameters): standard "
                               "deviations cannot be estimated and are reported as 0");
   }
+  // The cameras' pixel noise differs (other sensors, lenses, detections): each camera's
+  // sigma_c^2 = SSR_c / dof_c from its own residuals, dof_c = 2 N_c - tr(H^-1 H_c) its share
+  // of the degrees of freedom (the leverage of its residuals; the shares add up to 2N - p,
+  // and with equal sigmas this is the pooled SSR / (2N - p)). With the frames eliminated,
+  // tr(H^-1 H_c) = tr(S^-1 R_c) + sum_f tr(H_ff^-1 H_c,ff) (rig_system). The fit is
+  // unweighted least squares, as cv::stereoCalibrate's, so its covariance under per-camera
+  // noise is the sandwich S^-1 (sum_c sigma_c^2 R_c) S^-1 (= sigma^2 S^-1 for equal sigmas).
+  // A camera with no redundancy of its own (dof_c <= 0) falls back to the pooled sigma.
   const double sigma2 = dof > 0 ? ssr / dof : 0.0;
+  std::vector<double> camera_sigma2(num_cameras, sigma2);
+  if (dof > 0) {
+    bool own = true;
+    for (size_t c = 0; c < num_cameras && own; ++c) {
+      const double leverage =
+          (size > 0 ? inverse.cwiseProduct(system.R[c].transpose()).sum() : 0.0) +
+          system.frame_leverage[c];
+      const double camera_dof = 2.0 * camera_points[c] - leverage;
+      own = camera_dof > 0.0 && std::isfinite(camera_dof);
+      if (own) camera_sigma2[c] = camera_ssr[c] / camera_dof;
+    }
+    if (!own) std::fill(camera_sigma2.begin(), camera_sigma2.end(), sigma2);
+  }
+  Eigen::MatrixXd covariance = Eigen::MatrixXd::Zero(size, size);
+  if (size > 0) {
+    Eigen::MatrixXd noise = Eigen::MatrixXd::Zero(size, size);
+    for (size_t c = 0; c < num_cameras; ++c) noise += camera_sigma2[c] * system.R[c];
+    covariance = inverse * noise * inverse;
+    covariance = 0.5 * (covariance + covariance.transpose()).eval();
+  }
   for (size_t c = 0; c < num_cameras; ++c) {
     CalibrationResult& calibration = result.cameras[c].calibration;
     const int n = calibration.camera.num_params();
     const int k = static_cast<int>(cameras[c].basis.cols());
     calibration.covariance.setZero(n, n);
     if (k > 0) {
-      calibration.covariance = sigma2 * cameras[c].basis *
-                               inverse.block(cameras[c].offset, cameras[c].offset, k, k) *
+      calibration.covariance = cameras[c].basis *
+                               covariance.block(cameras[c].offset, cameras[c].offset, k, k) *
                                cameras[c].basis.transpose();
     }
     calibration.std_dev = calibration.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     calibration.num_free_parameters = result.num_free_parameters;
-    calibration.pixel_noise_px = std::sqrt(sigma2);
+    calibration.pixel_noise_px = std::sqrt(camera_sigma2[c]);
     if (cameras[c].pose_offset < 0) continue;
     // [rho; phi] (left perturbation) to [phi; dt]: dt = rho - [t]_x phi.
     const Eigen::Matrix<double, 6, 6> C_tangent =
-        sigma2 * inverse.block<6, 6>(cameras[c].pose_offset, cameras[c].pose_offset);
+        covariance.block<6, 6>(cameras[c].pose_offset, cameras[c].pose_offset);
     Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
     J.block<3, 3>(0, 3).setIdentity();
     J.block<3, 3>(3, 0).setIdentity();

@@ -320,18 +320,18 @@ TEST(RigTest, CamerasCarryTheRigsNoiseAndNoSoloUncertainty) {
   const SyntheticRig rig = stereo(so);
   const RigResult result = calibrate_rig(rig.noisy, rig_options(rig));
   ASSERT_TRUE(result.ok()) << result.message;
-  const double sigma = result.cameras[0].calibration.pixel_noise_px;
-  EXPECT_GT(sigma, 0.2);
-  EXPECT_LT(sigma, 0.4);
+  // Each camera's sigma_c^2 = SSR_c / dof_c from the joint solve, the dof_c adding up to
+  // 2 N - p.
+  double dof = 0.0;
   for (const RigCameraResult& camera : result.cameras) {
     const CalibrationResult& c = camera.calibration;
-    EXPECT_EQ(c.pixel_noise_px, sigma) << camera.name;
+    EXPECT_GT(c.pixel_noise_px, 0.2) << camera.name;
+    EXPECT_LT(c.pixel_noise_px, 0.4) << camera.name;
     EXPECT_EQ(c.camera_frame_covariance.size(), 0) << camera.name;
     EXPECT_FALSE(projection_uncertainty(c, Eigen::Vector2d(c.camera.params()[kCx], c.camera.params()[kCy]), 1000.0).ok) << camera.name;
+    dof += c.rms_px * c.rms_px * c.num_points / (c.pixel_noise_px * c.pixel_noise_px);
   }
-  // sigma^2 = SSR / (2 N - p) over the joint solve.
-  const double ssr = result.rms_px * result.rms_px * result.num_points;
-  EXPECT_NEAR(sigma * sigma, ssr / (2.0 * result.num_points - result.num_free_parameters), 1e-9);
+  EXPECT_NEAR(dof, 2.0 * result.num_points - result.num_free_parameters, 1e-6 * dof);
   const CalibrationResult alone = calibrate(rig.noisy.cameras[1].views, rig_options(rig).cameras[1]);
   ASSERT_TRUE(alone.ok());
   EXPECT_GT(alone.camera_frame_covariance.size(), 0);
@@ -459,7 +459,10 @@ TEST(RigTest, FourCamerasTruthWithinThreeStandardDeviations) {
 
 // Over repeated noise draws on one geometry, the spread of T_cam_ref's error against the
 // standard deviation calibrate_rig() reports: within 10% pooled over the six components,
-// 20% each (200 draws: the spread itself is known to about 5%).
+// 20% each (200 draws: the spread itself is known to about 5%). The two cameras' noise
+// differs (0.25 and 0.6 px): each camera's intrinsics' standard deviations follow its own
+// noise (fx, fy, cx, cy of each against their spread, the same tolerances), where one
+// pooled sigma would overstate the first camera's by 1.7 and understate the second's.
 TEST(RigTest, ExtrinsicStandardDeviationsMatchMonteCarloSpread) {
   SyntheticRigOptions so;
   so.num_frames = 12;
@@ -469,17 +472,30 @@ TEST(RigTest, ExtrinsicStandardDeviationsMatchMonteCarloSpread) {
   const RigOptions options = rig_options(rig);
   const int draws = 200;
   std::mt19937_64 rng(777);
-  std::normal_distribution<double> gauss(0.0, 0.4);
+  const double noise_px[] = {0.25, 0.6};
+  std::normal_distribution<double> gauss(0.0, 1.0);
   Vector6d sum = Vector6d::Zero(), sum_sq = Vector6d::Zero(), reported = Vector6d::Zero();
+  // fx fy cx cy of camera 0, then of camera 1.
+  Eigen::Matrix<double, 8, 1> in_sum = Eigen::Matrix<double, 8, 1>::Zero(), in_sum_sq = in_sum,
+                              in_reported = in_sum;
   for (int draw = 0; draw < draws; ++draw) {
     RigObservations noisy = rig.clean;
-    for (auto& camera : noisy.cameras) {
-      for (auto& view : camera.views) {
-        for (auto& p : view.image_points) p += Eigen::Vector2d(gauss(rng), gauss(rng));
+    for (size_t c = 0; c < noisy.cameras.size(); ++c) {
+      for (auto& view : noisy.cameras[c].views) {
+        for (auto& p : view.image_points) p += noise_px[c] * Eigen::Vector2d(gauss(rng), gauss(rng));
       }
     }
     const RigResult result = calibrate_rig(noisy, options);
     ASSERT_TRUE(result.ok()) << result.message;
+    for (size_t c = 0; c < 2; ++c) {
+      const CalibrationResult& cal = result.cameras[c].calibration;
+      for (int i = 0; i < 4; ++i) {
+        const double e = cal.camera.params()[i] - rig.cameras[c].params()[i];
+        in_sum[4 * static_cast<int>(c) + i] += e;
+        in_sum_sq[4 * static_cast<int>(c) + i] += e * e;
+        in_reported[4 * static_cast<int>(c) + i] += cal.std_dev[i] / draws;
+      }
+    }
     const RigCameraResult& camera = result.cameras[1];
     Vector6d e;
     e << so3_log(camera.T_cam_ref.quaternion() * rig.T_cam_ref[1].quaternion().conjugate()),
@@ -498,6 +514,19 @@ TEST(RigTest, ExtrinsicStandardDeviationsMatchMonteCarloSpread) {
     pooled += ratio / 6.0;
   }
   EXPECT_NEAR(pooled, 1.0, 0.1);
+  for (int c = 0; c < 2; ++c) {
+    double camera_pooled = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      const int j = 4 * c + i;
+      const double mean = in_sum[j] / draws;
+      const double empirical = std::sqrt((in_sum_sq[j] - draws * mean * mean) / (draws - 1));
+      const double ratio = empirical / in_reported[j];
+      EXPECT_NEAR(ratio, 1.0, 0.2) << "camera " << c << " parameter " << i << ": empirical "
+                                    << empirical << ", reported " << in_reported[j];
+      camera_pooled += ratio / 4.0;
+    }
+    EXPECT_NEAR(camera_pooled, 1.0, 0.1) << "camera " << c;
+  }
 }
 
 TEST(RigTest, RigOfOneIsCalibrate) {
