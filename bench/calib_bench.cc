@@ -386,8 +386,9 @@ void usage() {
 // grows with the number of frames. In-process, best of `repeat`.
 int run_rig_bench(const BenchOptions& options) {
   using namespace camcalib;
-  std::printf("| frames | views | rig | per view | one camera, same views | ratio | rig RMS px | iterations |\n");
-  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf("| frames | views | rig | per view | one camera, same views | ratio | rig CPU | one camera CPU "
+              "| CPU ratio | rig RMS px | iterations |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   const std::vector<SE3> T_cam_ref = {SE3(), testing::yawed(-3.0, Eigen::Vector3d(2.0, 0.0, 0.0)).inverse(),
                                       testing::yawed(2.0, Eigen::Vector3d(0.0, 2.0, 0.0)).inverse(),
                                       testing::yawed(-1.0, Eigen::Vector3d(2.0, 2.0, 0.2)).inverse()};
@@ -433,12 +434,19 @@ int run_rig_bench(const BenchOptions& options) {
       o.num_threads = options.threads;
       rig_options.cameras.push_back(o);
     }
+    // Wall and CPU (all threads) time of the fastest run.
     double rig_seconds = std::numeric_limits<double>::infinity(), single_seconds = rig_seconds;
+    double rig_cpu = 0.0, single_cpu = 0.0;
     RigResult result;
     for (int r = 0; r < std::max(1, options.repeat); ++r) {
       const auto start = Clock::now();
+      const double cpu_start = process_cpu_seconds();
       result = calibrate_rig(rig, rig_options);
-      rig_seconds = std::min(rig_seconds, std::chrono::duration<double>(Clock::now() - start).count());
+      const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      if (seconds < rig_seconds) {
+        rig_seconds = seconds;
+        rig_cpu = process_cpu_seconds() - cpu_start;
+      }
     }
     if (!result.ok()) {
       std::fprintf(stderr, "calib_bench: rig of %d frames failed: %s\n", frames, result.message.c_str());
@@ -453,12 +461,18 @@ int run_rig_bench(const BenchOptions& options) {
     o.num_threads = options.threads;
     for (int r = 0; r < std::max(1, options.repeat); ++r) {
       const auto start = Clock::now();
+      const double cpu_start = process_cpu_seconds();
       const CalibrationResult c = calibrate(one.views, o);
-      single_seconds = std::min(single_seconds, std::chrono::duration<double>(Clock::now() - start).count());
+      const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      if (seconds < single_seconds) {
+        single_seconds = seconds;
+        single_cpu = process_cpu_seconds() - cpu_start;
+      }
       if (!c.ok()) return 1;
     }
-    std::printf("| %d | %d | %.3f s | %.3f ms | %.3f s | %.2f | %.6f | %d |\n", static_cast<int>(rig.frame_names.size()),
-                views, rig_seconds, 1e3 * rig_seconds / views, single_seconds, rig_seconds / single_seconds,
+    std::printf("| %d | %d | %.3f s | %.3f ms | %.3f s | %.2f | %.3f s | %.3f s | %.2f | %.6f | %d |\n",
+                static_cast<int>(rig.frame_names.size()), views, rig_seconds, 1e3 * rig_seconds / views,
+                single_seconds, rig_seconds / single_seconds, rig_cpu, single_cpu, rig_cpu / single_cpu,
                 result.rms_px, result.iterations);
     std::fflush(stdout);
   }
