@@ -9,9 +9,11 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "camcalib/io/corner_io.h"
 #include "camcalib/io/rig_io.h"
+#include "camcalib/io/rig_report.h"
 #include "camcalib/rig.h"
 
 namespace camcalib {
@@ -232,6 +234,42 @@ TEST(RigOpenCvTest, RepairsCornersNumberedFromTheOtherEnd) {
     }
     EXPECT_EQ(result.warnings.size(), reference.warnings.size() + 3) << "reject " << reject;
   }
+}
+
+// The report's pictures: the from-above view's axes tick at 1, 2 or 5 x 10^k board units;
+// the visibility matrix is as wide as its legend and its longest camera name need.
+TEST(RigReportTest, AxisTicksAreRoundSteps) {
+  EXPECT_EQ(detail::axis_ticks(-0.3, 2.7, 6), (std::vector<double>{0.0, 0.5, 1.0, 1.5, 2.0, 2.5}));
+  EXPECT_EQ(detail::axis_ticks(0.0, 1000.0, 6), (std::vector<double>{0.0, 200.0, 400.0, 600.0, 800.0, 1000.0}));
+  EXPECT_EQ(detail::axis_ticks(-45.0, 12.0, 6), (std::vector<double>{-40.0, -30.0, -20.0, -10.0, 0.0, 10.0}));
+  EXPECT_TRUE(detail::axis_ticks(1.0, 1.0, 6).empty());
+}
+
+TEST(RigReportTest, VisibilityLegendAndNamesFit) {
+  RigObservations rig;
+  rig.frame_names = {"1", "2", "3"};
+  rig.cameras.push_back({"left", {0, 1, 2}, std::vector<View>(3)});
+  rig.cameras.push_back({"a_camera_with_a_rather_long_name", {1, 2}, std::vector<View>(2)});
+  RigResult result;
+  result.cameras.resize(2);
+  result.cameras[0].calibration.views.resize(3);
+  result.cameras[1].calibration.views.resize(2);
+  for (auto& camera : result.cameras) {
+    for (ViewResult& view : camera.calibration.views) view.used = true;
+  }
+  const cv::Mat image = draw_visibility(rig, result);
+  const int legend = cv::getTextSize("frames (columns) seen by cameras (rows): green used, red skipped",
+                                     cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, nullptr).width;
+  EXPECT_GT(image.cols, legend + 5);
+  const int name = cv::getTextSize(rig.cameras[1].name, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, nullptr).width;
+  // The last frame's cell of the long-named camera is green and right of its name.
+  const int row = 30 + 24 + 12;
+  int first_green = -1;
+  for (int u = 0; u < image.cols && first_green < 0; ++u) {
+    const cv::Vec3b p = image.at<cv::Vec3b>(row, u);
+    if (p[1] == 180 && p[0] == 60 && p[2] == 60) first_green = u;
+  }
+  EXPECT_GT(first_green, name + 5);
 }
 
 }  // namespace

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <string>
+#include <vector>
 #include <unistd.h>
 
 #include <opencv2/imgproc.hpp>
@@ -15,12 +18,41 @@ namespace camcalib {
 
 namespace {
 
-const cv::Scalar kInk(40, 40, 40), kCamera(200, 90, 20), kBoard(60, 160, 60);
+const cv::Scalar kInk(40, 40, 40), kCamera(200, 90, 20), kBoard(60, 160, 60), kGrid(225, 225, 225);
+
+std::string format_tick(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", value);
+  return text;
+}
 
 }  // namespace
 
+namespace detail {
+
+std::vector<double> axis_ticks(double lo, double hi, int target) {
+  std::vector<double> ticks;
+  if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi) || target < 1) return ticks;
+  const double raw = (hi - lo) / target;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = 10.0 * magnitude;
+  for (const double m : {1.0, 2.0, 5.0}) {
+    if (m * magnitude >= raw) {
+      step = m * magnitude;
+      break;
+    }
+  }
+  for (double k = std::ceil(lo / step - 1e-9); k * step <= hi + 1e-9 * step; k += 1.0) {
+    const double tick = k * step;
+    ticks.push_back(std::abs(tick) < 1e-12 * step ? 0.0 : tick);
+  }
+  return ticks;
+}
+
+}  // namespace detail
+
 cv::Mat draw_rig_from_above(const RigResult& result) {
-  const int size = 800, margin = 60;
+  const int size = 800, margin = 80;
   cv::Mat image(size, size, CV_8UC3, cv::Scalar(255, 255, 255));
   // Everything in the reference frame, (x, z).
   std::vector<Eigen::Vector3d> centres, axes;
@@ -51,6 +83,37 @@ cv::Mat draw_rig_from_above(const RigResult& result) {
     return cv::Point(static_cast<int>(std::lround(margin + (p.x() - lo_x) * scale)),
                      static_cast<int>(std::lround(size - margin - (p.z() - lo_z) * scale)));
   };
+  // Axes in board units (the unit of the board points: that of --square), one scale for
+  // both: a grid line, a tick and its value at every step of 1, 2 or 5 x 10^k.
+  const int plot_lo = margin - 20, plot_hi = size - margin + 20;
+  const double pad = 20.0 / scale;
+  cv::rectangle(image, cv::Point(plot_lo, plot_lo), cv::Point(plot_hi, plot_hi), kInk, 1);
+  for (const double x : detail::axis_ticks(lo_x - pad, lo_x + span + pad, 6)) {
+    const int u = to_pixel(Eigen::Vector3d(x, 0.0, lo_z)).x;
+    cv::line(image, cv::Point(u, plot_lo + 1), cv::Point(u, plot_hi - 1), kGrid, 1);
+    cv::line(image, cv::Point(u, plot_hi), cv::Point(u, plot_hi + 5), kInk, 1);
+    const std::string label = format_tick(x);
+    const cv::Size text = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, nullptr);
+    cv::putText(image, label, cv::Point(u - text.width / 2, plot_hi + 8 + text.height),
+                cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  }
+  for (const double z : detail::axis_ticks(lo_z - pad, lo_z + span + pad, 6)) {
+    const int v = to_pixel(Eigen::Vector3d(lo_x, 0.0, z)).y;
+    cv::line(image, cv::Point(plot_lo + 1, v), cv::Point(plot_hi - 1, v), kGrid, 1);
+    cv::line(image, cv::Point(plot_lo - 5, v), cv::Point(plot_lo, v), kInk, 1);
+    const std::string label = format_tick(z);
+    const cv::Size text = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, nullptr);
+    cv::putText(image, label, cv::Point(plot_lo - 8 - text.width, v + text.height / 2),
+                cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  }
+  {
+    const std::string x_title = "X (board units)";
+    const cv::Size text = cv::getTextSize(x_title, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, nullptr);
+    cv::putText(image, x_title, cv::Point((size - text.width) / 2, size - 12), cv::FONT_HERSHEY_SIMPLEX,
+                0.5, kInk, 1, cv::LINE_AA);
+    cv::putText(image, "Z (board units)", cv::Point(8, plot_lo - 10), cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk,
+                1, cv::LINE_AA);
+  }
   for (const auto& board : boards) {
     cv::circle(image, to_pixel(board[0]), 3, kBoard, cv::FILLED, cv::LINE_AA);
   }
@@ -62,16 +125,24 @@ cv::Mat draw_rig_from_above(const RigResult& result) {
     cv::putText(image, result.cameras[c].name, p + cv::Point(8, 18), cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1,
                 cv::LINE_AA);
   }
-  cv::putText(image, "rig from above: X right, Z (reference depth) up; dots: board origins", cv::Point(10, 20),
-              cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+  cv::putText(image, "rig from above, reference camera frame: X right, Z (its depth) up; dots: board origins",
+              cv::Point(8, 20), cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
   return image;
 }
 
 cv::Mat draw_visibility(const RigObservations& rig, const RigResult& result) {
   const int frames = static_cast<int>(rig.frame_names.size());
   const int cameras = static_cast<int>(rig.cameras.size());
-  const int cell = std::clamp(1200 / std::max(1, frames), 2, 24), label = 100, top = 30;
-  cv::Mat image(top + cameras * 24 + 10, label + frames * cell + 10, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int cell = std::clamp(1200 / std::max(1, frames), 2, 24), top = 30;
+  const std::string legend = "frames (columns) seen by cameras (rows): green used, red skipped";
+  // Wide enough for the longest camera name and for the whole legend, however few frames.
+  int label = 100;
+  for (const RigCameraObservations& camera : rig.cameras) {
+    label = std::max(label, cv::getTextSize(camera.name, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, nullptr).width + 15);
+  }
+  const int legend_width = cv::getTextSize(legend, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, nullptr).width + 10;
+  cv::Mat image(top + cameras * 24 + 10, std::max(label + frames * cell + 10, legend_width), CV_8UC3,
+                cv::Scalar(255, 255, 255));
   for (int c = 0; c < cameras; ++c) {
     cv::putText(image, rig.cameras[static_cast<size_t>(c)].name, cv::Point(5, top + c * 24 + 17),
                 cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
@@ -84,8 +155,7 @@ cv::Mat draw_visibility(const RigObservations& rig, const RigResult& result) {
       cv::rectangle(image, r, used ? cv::Scalar(60, 180, 60) : cv::Scalar(60, 60, 220), cv::FILLED);
     }
   }
-  cv::putText(image, "frames (columns) seen by cameras (rows): green used, red skipped",
-              cv::Point(5, 18), cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
+  cv::putText(image, legend, cv::Point(5, 18), cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
   return image;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -13,15 +14,24 @@
 namespace camcalib {
 
 /// The reference frame seen from above (X to the right, Z, the reference camera's depth,
-/// up): each camera's centre and viewing direction, named, and each frame's board.
+/// up), one scale for both, with axes, grid and tick values in board units (the unit of
+/// the board points): each camera's centre and viewing direction, named, and each frame's
+/// board origin.
 cv::Mat draw_rig_from_above(const RigResult& result);
 /// Frames (columns) by cameras (rows): green where the camera's view of the frame was
-/// used, red where it was skipped, white where the camera did not see the frame.
+/// used, red where it was skipped, white where the camera did not see the frame. As wide
+/// as the legend and the longest camera name need, however few the frames.
 cv::Mat draw_visibility(const RigObservations& rig, const RigResult& result);
 
 /// Writes rig.png, visibility.png, index.html and DIR/NAME/ per camera, all into a
 /// temporary directory renamed to `dir` at the end (an existing report there is replaced;
 /// a failure leaves none). Needs a successful result.
 IoStatus write_rig_report(const std::string& dir, const RigObservations& rig, const RigResult& result);
+
+namespace detail {
+/// The tick values of an axis over [lo, hi]: the multiples of a step of 1, 2 or 5 x 10^k
+/// that gives about `target` intervals, in increasing order (empty unless lo < hi).
+std::vector<double> axis_ticks(double lo, double hi, int target);
+}  // namespace detail
 
 }  // namespace camcalib
