@@ -12,6 +12,7 @@
 #include <Eigen/Dense>
 
 #include "pipeline/cost.h"
+#include "pipeline/covariance.h"
 #include "pipeline/outliers.h"
 #include "pipeline/problem.h"
 #include "pipeline/rig_cost.h"
@@ -398,26 +399,13 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
   return system;
 }
 
-// S^-1 after Jacobi scaling; false when S is (nearly) singular.
+// S^-1 after Jacobi scaling, as for one camera (detail::invert_jacobi_scaled); false when S
+// is (nearly) singular, with `*weakest` the index of the least determined direction.
 bool invert(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse, int* weakest) {
-  const int k = static_cast<int>(S.rows());
-  if (k == 0) {
-    inverse->resize(0, 0);
-    return true;
-  }
-  Eigen::VectorXd scale(k);
-  for (int i = 0; i < k; ++i) scale[i] = S(i, i) > 0.0 ? 1.0 / std::sqrt(S(i, i)) : 0.0;
-  const Eigen::MatrixXd S_scaled = scale.asDiagonal() * S * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(S_scaled);
-  if (eigen.info() != Eigen::Success) return false;
-  if (!(scale.minCoeff() > 0.0) || !(eigen.eigenvalues()[0] > 1e-12 * eigen.eigenvalues()[k - 1])) {
-    eigen.eigenvectors().col(0).cwiseAbs().maxCoeff(weakest);
-    return false;
-  }
-  *inverse = scale.asDiagonal() * eigen.eigenvectors() *
-             eigen.eigenvalues().cwiseInverse().asDiagonal() * eigen.eigenvectors().transpose() *
-             scale.asDiagonal();
-  return inverse->allFinite();
+  Eigen::VectorXd direction;
+  if (detail::invert_jacobi_scaled(S, inverse, &direction)) return true;
+  if (direction.size() > 0) direction.cwiseAbs().maxCoeff(weakest);
+  return false;
 }
 
 // Gauss-Newton on the joint problem from a point near its minimum, without Ceres, as
@@ -906,12 +894,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     }
     std::vector<double> threshold(num_cameras, 0.0);
     for (size_t c = 0; c < num_cameras; ++c) {
-      double sigma = detail::kMinRobustSigmaPx;
-      if (!norms[c].empty()) {
-        auto middle = norms[c].begin() + static_cast<std::ptrdiff_t>(norms[c].size() / 2);
-        std::nth_element(norms[c].begin(), middle, norms[c].end());
-        sigma = std::max(sigma, *middle / std::sqrt(2.0 * std::log(2.0)));
-      }
+      const double sigma = std::max(detail::robust_sigma_of_norms(&norms[c]), detail::kMinRobustSigmaPx);
       threshold[c] = options.cameras[options.cameras.size() == 1 ? 0 : c].outlier_threshold * sigma;
     }
     bool changed = false;

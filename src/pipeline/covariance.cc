@@ -97,26 +97,44 @@ CovarianceResult invert_reduced(const ReducedSystem& system, const Eigen::Matrix
     result.ok = true;
     return result;
   }
-  const Eigen::MatrixXd& S = system.S;
+  Eigen::VectorXd weakest_direction;
+  if (!invert_jacobi_scaled(system.S, &result.covariance_tangent, &weakest_direction)) {
+    if (weakest_direction.size() == k) {
+      int weakest = 0;
+      (basis * weakest_direction).cwiseAbs().maxCoeff(&weakest);
+      result.weakest_parameter = weakest;
+    }
+    result.covariance_tangent.resize(0, 0);
+    return result;
+  }
+  result.ok = true;
+  return result;
+}
+
+bool invert_jacobi_scaled(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse,
+                          Eigen::VectorXd* weakest) {
+  const int k = static_cast<int>(S.rows());
+  weakest->resize(0);
+  if (k == 0) {
+    inverse->resize(0, 0);
+    return true;
+  }
   Eigen::VectorXd scale(k);
   for (int i = 0; i < k; ++i) scale[i] = S(i, i) > 0.0 ? 1.0 / std::sqrt(S(i, i)) : 0.0;
   const Eigen::MatrixXd S_scaled = scale.asDiagonal() * S * scale.asDiagonal();
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(S_scaled);
-  if (eigen.info() != Eigen::Success) return result;
+  if (eigen.info() != Eigen::Success) return false;
   const double min_eig = eigen.eigenvalues()[0];
   const double max_eig = eigen.eigenvalues()[k - 1];
   if (!(scale.minCoeff() > 0.0) || !(min_eig > 1e-12 * max_eig)) {
-    int weakest = 0;
-    (basis * eigen.eigenvectors().col(0)).cwiseAbs().maxCoeff(&weakest);
-    result.weakest_parameter = weakest;
-    return result;
+    *weakest = eigen.eigenvectors().col(0);
+    return false;
   }
   const Eigen::MatrixXd S_scaled_inverse = eigen.eigenvectors() *
                                            eigen.eigenvalues().cwiseInverse().asDiagonal() *
                                            eigen.eigenvectors().transpose();
-  result.covariance_tangent = scale.asDiagonal() * S_scaled_inverse * scale.asDiagonal();
-  result.ok = result.covariance_tangent.allFinite();
-  return result;
+  *inverse = scale.asDiagonal() * S_scaled_inverse * scale.asDiagonal();
+  return inverse->allFinite();
 }
 
 Eigen::MatrixXd camera_frame_covariance(const ReducedSystem& system,

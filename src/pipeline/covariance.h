@@ -49,6 +49,14 @@ struct CovarianceResult {
 };
 CovarianceResult invert_reduced(const ReducedSystem& system, const Eigen::MatrixXd& basis);
 
+/// The inverse of a symmetric positive definite S (k x k) after Jacobi scaling, as
+/// invert_reduced() takes it (one camera's reduced system, and a rig's): false when S is
+/// (nearly) singular (smallest eigenvalue of the scaled S below 1e-12 of the largest, or a
+/// diagonal entry not positive), with `*weakest` the scaled S's eigenvector of its smallest
+/// eigenvalue (empty if the eigen solver failed). An empty S inverts to an empty matrix.
+bool invert_jacobi_scaled(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse,
+                          Eigen::VectorXd* weakest);
+
 /// The covariance, per unit pixel variance, of the camera parameters jointly with the mean
 /// twist of the board poses (mrcal 2.2's "mean-pcam", docs/method.md, "Projection
 /// uncertainty"): (n + 6) x (n + 6), camera parameters first (zero rows for held ones),

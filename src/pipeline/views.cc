@@ -53,9 +53,13 @@ double robust_sigma(const ModelParams& camera, const std::vector<UsableView>& us
       if (u.inlier[i]) norms.push_back(residuals[i].norm());
     }
   }
-  if (norms.empty()) return 0.0;
-  auto middle = norms.begin() + static_cast<std::ptrdiff_t>(norms.size() / 2);
-  std::nth_element(norms.begin(), middle, norms.end());
+  return robust_sigma_of_norms(&norms);
+}
+
+double robust_sigma_of_norms(std::vector<double>* norms) {
+  if (norms->empty()) return 0.0;
+  auto middle = norms->begin() + static_cast<std::ptrdiff_t>(norms->size() / 2);
+  std::nth_element(norms->begin(), middle, norms->end());
   return *middle / std::sqrt(2.0 * std::log(2.0));
 }
 

@@ -44,6 +44,9 @@ double total_rms(const ModelParams& camera, const std::vector<UsableView>& usabl
 /// Gaussian noise |r| is Rayleigh-distributed with median sigma sqrt(2 ln 2).
 double robust_sigma(const ModelParams& camera, const std::vector<UsableView>& usable,
                     const std::vector<View>& views);
+/// The same from residual norms already computed (reorders `*norms`; 0 for none): one
+/// camera's and each camera of a rig's.
+double robust_sigma_of_norms(std::vector<double>* norms);
 /// Inlier points whose residual norm exceeds `threshold` px (or is not finite).
 int count_above(const ModelParams& camera, const std::vector<UsableView>& usable,
                 const std::vector<View>& views, double threshold);
