@@ -1,6 +1,7 @@
 #include "camcalib/rig.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -269,11 +270,13 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
                               kMaxCameraParams + 6>;
   using LocalFrame = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxCameraParams + 6, 6>;
   using LocalVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCameraParams + 6, 1>;
-  // One camera's blocks in one frame, kept with per_camera until the frame is eliminated.
+  // One camera's blocks in one frame (local rows: its free directions, then its pose), kept
+  // with per_camera until the frame is eliminated.
   struct ObservationBlocks {
     size_t camera = 0;
-    Eigen::MatrixXd H_xx;  // size x size, scattered
-    Eigen::MatrixXd H_xf;  // size x 6, scattered
+    std::array<int, kMaxCameraParams + 6> rows{};  // Local row -> row of x.
+    Local H_ll;
+    LocalFrame H_lf;
     Eigen::Matrix<double, 6, 6> H_ff;
   };
   detail::parallel_over_views(num_frames, num_threads, [&](int chunk, size_t begin, size_t end) {
@@ -285,6 +288,8 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
       partial.frame_leverage.assign(num_cameras, 0.0);
     }
     Eigen::MatrixXd H_xf(size, 6);
+    Eigen::Matrix<double, 6, Eigen::Dynamic> H_ff_inv_H_fx(6, size);
+    Eigen::MatrixXd H_lf_G;
     std::vector<ObservationBlocks> observation_blocks;
     for (size_t f = begin; f < end; ++f) {
       if (frame_observations[f].empty()) continue;
@@ -350,14 +355,11 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
         if (per_camera) {
           ObservationBlocks blocks;
           blocks.camera = static_cast<size_t>(o.camera);
-          blocks.H_xx.setZero(size, size);
-          blocks.H_xf.setZero(size, 6);
+          for (int a = 0; a < local; ++a) blocks.rows[static_cast<size_t>(a)] = row(a);
+          blocks.H_ll = H_ll;
+          blocks.H_lf = H_lf;
           blocks.H_ff = H_ff_o;
-          for (int a = 0; a < local; ++a) {
-            blocks.H_xf.row(row(a)) = H_lf.row(a);
-            for (int c = 0; c < local; ++c) blocks.H_xx(row(a), row(c)) = H_ll(a, c);
-          }
-          observation_blocks.push_back(std::move(blocks));
+          observation_blocks.push_back(blocks);
         }
       }
       const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H_ff);
@@ -365,16 +367,23 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
         partial.ok = false;
         return;
       }
-      const Eigen::Matrix<double, 6, Eigen::Dynamic> H_ff_inv_H_fx = ldlt.solve(H_xf.transpose());
+      H_ff_inv_H_fx = ldlt.solve(H_xf.transpose());
       partial.S.noalias() -= H_xf * H_ff_inv_H_fx;
       partial.b.noalias() -= H_ff_inv_H_fx.transpose() * g_f;
       if (keep_frames) system.frames[f] = {ldlt, H_xf, g_f};
-      // E^T H_o E = H_xx - H_xf G - G^T H_fx + G^T H_ff G, G = H_ff^-1 H_fx (this frame's).
+      // E^T H_o E = H_xx - H_xf G - G^T H_fx + G^T H_ff G, G = H_ff^-1 H_fx (this frame's),
+      // H_xx and H_xf nonzero only in the observation's local rows.
       for (const ObservationBlocks& blocks : observation_blocks) {
-        const Eigen::MatrixXd H_xf_G = blocks.H_xf * H_ff_inv_H_fx;
-        partial.R[blocks.camera].noalias() +=
-            blocks.H_xx - H_xf_G - H_xf_G.transpose() +
-            H_ff_inv_H_fx.transpose() * (blocks.H_ff * H_ff_inv_H_fx);
+        Eigen::MatrixXd& R = partial.R[blocks.camera];
+        const int local = static_cast<int>(blocks.H_ll.rows());
+        H_lf_G.noalias() = blocks.H_lf * H_ff_inv_H_fx;  // local x size
+        for (int a = 0; a < local; ++a) {
+          const int row = blocks.rows[static_cast<size_t>(a)];
+          R.row(row) -= H_lf_G.row(a);
+          R.col(row) -= H_lf_G.row(a).transpose();
+          for (int c = 0; c < local; ++c) R(row, blocks.rows[static_cast<size_t>(c)]) += blocks.H_ll(a, c);
+        }
+        R.noalias() += H_ff_inv_H_fx.transpose() * (blocks.H_ff * H_ff_inv_H_fx);
         partial.frame_leverage[blocks.camera] += ldlt.solve(blocks.H_ff).trace();
       }
     }
