@@ -337,12 +337,18 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
           Eigen::Matrix<double, 2, 6> J_f;
           J_f.leftCols<3>() = J_ref;
           J_f.rightCols<3>() = -J_ref * skew(p_ref);
-          H_ll.noalias() += J_l.transpose().lazyProduct(J_l);
+          // The upper triangle only (the lower one is copied after the view's points).
+          for (int a = 0; a < local; ++a) {
+            for (int c = a; c < local; ++c) H_ll(a, c) += J_l(0, a) * J_l(0, c) + J_l(1, a) * J_l(1, c);
+          }
           H_lf.noalias() += J_l.transpose().lazyProduct(J_f);
           H_ff_o.noalias() += J_f.transpose() * J_f;
           g_l.noalias() += J_l.transpose().lazyProduct(r);
           g_f.noalias() += J_f.transpose() * r;
           partial.ssr += r.squaredNorm();
+        }
+        for (int a = 1; a < local; ++a) {
+          for (int c = 0; c < a; ++c) H_ll(a, c) = H_ll(c, a);
         }
         // Scatter the local blocks into the camera's and its pose's rows.
         const auto row = [&](int l) { return l < k ? camera.offset + l : camera.pose_offset + (l - k); };
