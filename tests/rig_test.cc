@@ -309,6 +309,30 @@ TEST(RigTest, JointSolveEndsAtTheLeastSquaresMinimum) {
   }
 }
 
+// The joint solve's passes over the frames run in fixed chunks of frames on all cores
+// (num_threads 0; Ceres then stays on one): the same bits as on one thread.
+TEST(RigTest, SameBitsOnAnyNumberOfThreads) {
+  SyntheticRigOptions so;
+  so.num_frames = 70;  // Three chunks of frames.
+  so.rows = 5;
+  so.cols = 7;
+  so.noise_px = 0.3;
+  const SyntheticRig rig = stereo(so);
+  RigOptions one = rig_options(rig), all = one;
+  for (CalibrationOptions& o : all.cameras) o.num_threads = 0;
+  const RigResult a = calibrate_rig(rig.noisy, one);
+  const RigResult b = calibrate_rig(rig.noisy, all);
+  ASSERT_TRUE(a.ok()) << a.message;
+  ASSERT_TRUE(b.ok()) << b.message;
+  for (size_t c = 0; c < 2; ++c) {
+    EXPECT_EQ(a.cameras[c].calibration.camera.params(), b.cameras[c].calibration.camera.params());
+    EXPECT_EQ(a.cameras[c].calibration.std_dev, b.cameras[c].calibration.std_dev);
+    EXPECT_EQ(a.cameras[c].T_cam_ref.matrix(), b.cameras[c].T_cam_ref.matrix());
+    EXPECT_EQ(a.cameras[c].T_cam_ref_covariance, b.cameras[c].T_cam_ref_covariance);
+  }
+  EXPECT_EQ(a.rms_px, b.rms_px);
+}
+
 // Each camera's result carries the rig's noise, not its solo run's, and no mean-pcam block
 // (the solo one was of other board units and another fit): projection_uncertainty() says
 // not available.
