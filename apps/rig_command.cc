@@ -406,6 +406,8 @@ int run_rig(int argc, char** argv) {
         << ", " << cr.camera.image_width() << " x " << cr.camera.image_height() << " px, "
         << cr.num_used_views << " views, RMS " << fmt("%.6g", rc.rms_px) << " px";
     if (cr.num_outliers > 0) out << ", " << cr.num_outliers << " outliers rejected";
+    // Its own noise, which scales its standard deviations (docs/method.md, "Rigs").
+    if (cr.pixel_noise_px > 0.0) out << ", pixel noise " << fmt("%.3g", cr.pixel_noise_px) << " px per axis";
     out << "\n  Parameter          value        std dev\n";
     for (const int p : model_info(cr.camera.model()).display_order()) {
       const std::string name = cr.camera.param_name(p);
