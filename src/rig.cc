@@ -1145,12 +1145,14 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   // noise is the sandwich S^-1 (sum_c sigma_c^2 R_c) S^-1 (= sigma^2 S^-1 for equal sigmas).
   // A camera with no redundancy of its own (dof_c <= 0) falls back to the pooled sigma.
   const double sigma2 = dof > 0 ? ssr / dof : 0.0;
+  // The system's size: `size`, or less with a coefficient held above.
+  const int covariance_size = static_cast<int>(system.S.rows());
   std::vector<double> camera_sigma2(num_cameras, sigma2);
   if (dof > 0) {
     bool own = true;
     for (size_t c = 0; c < num_cameras && own; ++c) {
       const double leverage =
-          (size > 0 ? inverse.cwiseProduct(system.R[c].transpose()).sum() : 0.0) +
+          (covariance_size > 0 ? inverse.cwiseProduct(system.R[c].transpose()).sum() : 0.0) +
           system.frame_leverage[c];
       const double camera_dof = 2.0 * camera_points[c] - leverage;
       own = camera_dof > 0.0 && std::isfinite(camera_dof);
@@ -1158,9 +1160,9 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     }
     if (!own) std::fill(camera_sigma2.begin(), camera_sigma2.end(), sigma2);
   }
-  Eigen::MatrixXd covariance = Eigen::MatrixXd::Zero(size, size);
-  if (size > 0) {
-    Eigen::MatrixXd noise = Eigen::MatrixXd::Zero(size, size);
+  Eigen::MatrixXd covariance = Eigen::MatrixXd::Zero(covariance_size, covariance_size);
+  if (covariance_size > 0) {
+    Eigen::MatrixXd noise = Eigen::MatrixXd::Zero(covariance_size, covariance_size);
     for (size_t c = 0; c < num_cameras; ++c) noise += camera_sigma2[c] * system.R[c];
     covariance = inverse * noise * inverse;
     covariance = 0.5 * (covariance + covariance.transpose()).eval();
