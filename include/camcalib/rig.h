@@ -26,7 +26,9 @@
 // with a warning naming camera and frame; then the joint solve
 // with outliers rejected per camera (a view mostly outliers, beyond its camera's
 // max_outlier_fraction, dropped as calibrate() drops one), the frame poses eliminated (Schur complement) so that
-// every step is linear in the number of frames. A camera whose joint RMS is more than
+// every step is linear in the number of frames: Gauss-Newton on that reduced system, Ceres'
+// Levenberg-Marquardt where a step fails. The covariance takes each camera's residuals
+// with that camera's own pixel noise. A camera whose joint RMS is more than
 // twice and 0.5 px above its solo RMS gets a warning. A rig of one camera is calibrate().
 #pragma once
 
