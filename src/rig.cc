@@ -1,6 +1,7 @@
 #include "camcalib/rig.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -12,6 +13,7 @@
 #include <Eigen/Dense>
 
 #include "pipeline/cost.h"
+#include "pipeline/covariance.h"
 #include "pipeline/outliers.h"
 #include "pipeline/problem.h"
 #include "pipeline/rig_cost.h"
@@ -73,13 +75,18 @@ double board_unit(const RigObservations& rig) {
 SE3 robust_average(const std::vector<SE3>& samples) {
   const size_t n = samples.size();
   if (n == 1) return samples[0];
-  // The medoid: least sum of rotation angles plus translation distances (relative).
+  // The medoid: least sum of rotation angles plus translation distances (relative), among
+  // at most kCandidates samples spread over the list (a start for Weiszfeld's iteration,
+  // which goes to the median whatever the start; every sample of a 1,000-frame rig would
+  // cost a million rotation logarithms).
+  constexpr size_t kCandidates = 32;
   double scale = 0.0;
   for (const SE3& s : samples) scale = std::max(scale, s.translation().norm());
   scale = scale > 0.0 ? scale : 1.0;
   size_t medoid = 0;
   double best = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < n; ++i) {
+  const size_t stride = (n + kCandidates - 1) / kCandidates;
+  for (size_t i = 0; i < n; i += stride) {
     double sum = 0.0;
     for (size_t j = 0; j < n; ++j) {
       sum += so3_log(samples[i].quaternion().conjugate() * samples[j].quaternion()).norm() +
@@ -215,103 +222,284 @@ bool view_residuals(const CameraState& camera, const SE3& T_ref_board, const Vie
 
 // The Gauss-Newton normal equations of the joint problem at the current point with the
 // frame poses eliminated (the Schur complement; docs/method.md, "Rigs"), over the
-// parameters [each camera's free directions; each non-reference T_cam_ref tangent]. One
-// pass over the frames, so linear in their number.
+// parameters x = [each camera's free directions; each non-reference T_cam_ref tangent]:
+//   S = H_xx - sum_f H_xf H_ff^-1 H_fx,   b = g_x - sum_f H_xf H_ff^-1 g_f
+// for r = projected - observed over the inliers, the tangents [rho; phi] of left
+// perturbations. One pass over the frames (linear in their number), shared out in fixed
+// chunks of frames whose sums are added in chunk order: the same bits on any number of
+// threads. With `keep_frames`, each frame's blocks stay for the back-substitution of a
+// Gauss-Newton step. With `per_camera`, each camera's part of S with the frames
+// eliminated, R_c = sum_f E_f^T H_c,f E_f, E_f = [I; -H_ff^-1 H_fx] (the normal matrix of
+// its residuals after the frame poses are profiled out: sum_c R_c = S), and its share of
+// the frames' degrees of freedom, sum_f tr(H_ff^-1 H_c,ff) (sum over cameras: 6 per frame),
+// for the per-camera noise of the covariance (see the covariance below).
+struct RigFrameBlocks {
+  Eigen::LDLT<Eigen::Matrix<double, 6, 6>> H_ff;
+  Eigen::MatrixXd H_xf;  // size x 6
+  Vector6d g_f = Vector6d::Zero();
+};
+
 struct RigSystem {
   bool ok = false;
   Eigen::MatrixXd S;
+  Eigen::VectorXd b;
   double ssr = 0.0;
-  int num_points = 0;
+  std::vector<RigFrameBlocks> frames;  // Per frame, with keep_frames (empty for unused ones).
+  std::vector<Eigen::MatrixXd> R;      // Per camera, with per_camera: size x size.
+  std::vector<double> frame_leverage;  // Per camera, with per_camera.
 };
 
 RigSystem rig_system(const std::vector<CameraState>& cameras,
                      const std::vector<std::vector<Observation>>& frame_observations,
-                     const std::vector<SE3>& T_ref_board, const RigObservations& rig, int size) {
+                     const std::vector<SE3>& T_ref_board, const RigObservations& rig, int size,
+                     int num_threads, bool keep_frames, bool per_camera = false) {
   RigSystem system;
-  system.S.setZero(size, size);
-  Eigen::MatrixXd H_xf(size, 6);
+  if (keep_frames) system.frames.resize(frame_observations.size());
+  const size_t num_cameras = cameras.size();
+  struct Partial {
+    Eigen::MatrixXd S;
+    Eigen::VectorXd b;
+    double ssr = 0.0;
+    bool ok = true;
+    std::vector<Eigen::MatrixXd> R;
+    std::vector<double> frame_leverage;
+  };
+  const size_t num_frames = frame_observations.size();
+  std::vector<Partial> partials((num_frames + detail::kViewsPerChunk - 1) / detail::kViewsPerChunk);
   using Local = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCameraParams + 6,
                               kMaxCameraParams + 6>;
   using LocalFrame = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxCameraParams + 6, 6>;
-  for (size_t f = 0; f < frame_observations.size(); ++f) {
-    if (frame_observations[f].empty()) continue;
-    H_xf.setZero();
-    Eigen::Matrix<double, 6, 6> H_ff = Eigen::Matrix<double, 6, 6>::Zero();
-    const Eigen::Matrix3d R_ref_board = T_ref_board[f].rotation();
-    for (const Observation& o : frame_observations[f]) {
-      const CameraState& camera = cameras[static_cast<size_t>(o.camera)];
-      const View& view = rig.cameras[static_cast<size_t>(o.camera)].views[static_cast<size_t>(o.view)];
-      const std::vector<char>& inlier = camera.inlier[static_cast<size_t>(o.view)];
-      const int k = static_cast<int>(camera.basis.cols());
-      const bool has_pose = camera.pose_offset >= 0;
-      const int local = k + (has_pose ? 6 : 0);
-      Local H_ll = Local::Zero(local, local);
-      LocalFrame H_lf = LocalFrame::Zero(local, 6);
-      const Eigen::Matrix3d R_cam_ref = camera.T_cam_ref.rotation();
-      Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCameraParams + 6> J_l(2, local);
-      ParamJacobian J_params;
-      Eigen::Matrix<double, 2, 3> J_point;
-      for (size_t i = 0; i < view.board_points.size(); ++i) {
-        if (!inlier[i]) continue;
-        const Eigen::Vector2d& b = view.board_points[i];
-        const Eigen::Vector3d p_ref = R_ref_board * Eigen::Vector3d(b.x(), b.y(), 0.0) +
-                                      T_ref_board[f].translation();
-        const Eigen::Vector3d p_cam = R_cam_ref * p_ref + camera.T_cam_ref.translation();
-        Eigen::Vector2d pixel;
-        if (!project_with_model(camera.model, camera.params.data(), p_cam, &pixel, &J_params,
-                                &J_point)) {
-          return system;
+  using LocalVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCameraParams + 6, 1>;
+  // One camera's blocks in one frame (local rows: its free directions, then its pose), kept
+  // with per_camera until the frame is eliminated.
+  struct ObservationBlocks {
+    size_t camera = 0;
+    std::array<int, kMaxCameraParams + 6> rows{};  // Local row -> row of x.
+    Local H_ll;
+    LocalFrame H_lf;
+    Eigen::Matrix<double, 6, 6> H_ff;
+  };
+  detail::parallel_over_views(num_frames, num_threads, [&](int chunk, size_t begin, size_t end) {
+    Partial& partial = partials[static_cast<size_t>(chunk)];
+    partial.S.setZero(size, size);
+    partial.b.setZero(size);
+    if (per_camera) {
+      partial.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
+      partial.frame_leverage.assign(num_cameras, 0.0);
+    }
+    Eigen::MatrixXd H_xf(size, 6);
+    Eigen::Matrix<double, 6, Eigen::Dynamic> H_ff_inv_H_fx(6, size);
+    Eigen::MatrixXd H_lf_G;
+    std::vector<ObservationBlocks> observation_blocks;
+    for (size_t f = begin; f < end; ++f) {
+      if (frame_observations[f].empty()) continue;
+      H_xf.setZero();
+      Eigen::Matrix<double, 6, 6> H_ff = Eigen::Matrix<double, 6, 6>::Zero();
+      Vector6d g_f = Vector6d::Zero();
+      const Eigen::Matrix3d R_ref_board = T_ref_board[f].rotation();
+      observation_blocks.clear();
+      for (const Observation& o : frame_observations[f]) {
+        const CameraState& camera = cameras[static_cast<size_t>(o.camera)];
+        const View& view = rig.cameras[static_cast<size_t>(o.camera)].views[static_cast<size_t>(o.view)];
+        const std::vector<char>& inlier = camera.inlier[static_cast<size_t>(o.view)];
+        const int k = static_cast<int>(camera.basis.cols());
+        const bool has_pose = camera.pose_offset >= 0;
+        const int local = k + (has_pose ? 6 : 0);
+        Local H_ll = Local::Zero(local, local);
+        LocalFrame H_lf = LocalFrame::Zero(local, 6);
+        Eigen::Matrix<double, 6, 6> H_ff_o = Eigen::Matrix<double, 6, 6>::Zero();
+        LocalVector g_l = LocalVector::Zero(local);
+        const Eigen::Matrix3d R_cam_ref = camera.T_cam_ref.rotation();
+        Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCameraParams + 6> J_l(2, local);
+        ParamJacobian J_params;
+        Eigen::Matrix<double, 2, 3> J_point;
+        for (size_t i = 0; i < view.board_points.size(); ++i) {
+          if (!inlier[i]) continue;
+          const Eigen::Vector2d& b = view.board_points[i];
+          const Eigen::Vector3d p_ref = R_ref_board * Eigen::Vector3d(b.x(), b.y(), 0.0) +
+                                        T_ref_board[f].translation();
+          const Eigen::Vector3d p_cam = R_cam_ref * p_ref + camera.T_cam_ref.translation();
+          Eigen::Vector2d pixel;
+          if (!project_with_model(camera.model, camera.params.data(), p_cam, &pixel, &J_params,
+                                  &J_point)) {
+            partial.ok = false;
+            return;
+          }
+          const Eigen::Vector2d r = pixel - view.image_points[i];
+          // Coefficient-wise (lazy) products: these matrices are at most 2 x 22, where
+          // Eigen's blocked product for dynamic sizes costs more than the arithmetic.
+          if (k > 0) J_l.leftCols(k).noalias() = J_params.lazyProduct(camera.basis);
+          if (has_pose) {
+            J_l.block<2, 3>(0, k) = J_point;
+            J_l.block<2, 3>(0, k + 3) = -J_point * skew(p_cam);
+          }
+          const Eigen::Matrix<double, 2, 3> J_ref = J_point * R_cam_ref;
+          Eigen::Matrix<double, 2, 6> J_f;
+          J_f.leftCols<3>() = J_ref;
+          J_f.rightCols<3>() = -J_ref * skew(p_ref);
+          // The upper triangle only (the lower one is copied after the view's points).
+          for (int a = 0; a < local; ++a) {
+            for (int c = a; c < local; ++c) H_ll(a, c) += J_l(0, a) * J_l(0, c) + J_l(1, a) * J_l(1, c);
+          }
+          H_lf.noalias() += J_l.transpose().lazyProduct(J_f);
+          H_ff_o.noalias() += J_f.transpose() * J_f;
+          g_l.noalias() += J_l.transpose().lazyProduct(r);
+          g_f.noalias() += J_f.transpose() * r;
+          partial.ssr += r.squaredNorm();
         }
-        if (k > 0) J_l.leftCols(k) = J_params * camera.basis;
-        if (has_pose) {
-          J_l.block<2, 3>(0, k) = J_point;
-          J_l.block<2, 3>(0, k + 3) = -J_point * skew(p_cam);
+        for (int a = 1; a < local; ++a) {
+          for (int c = 0; c < a; ++c) H_ll(a, c) = H_ll(c, a);
         }
-        const Eigen::Matrix<double, 2, 3> J_ref = J_point * R_cam_ref;
-        Eigen::Matrix<double, 2, 6> J_f;
-        J_f.leftCols<3>() = J_ref;
-        J_f.rightCols<3>() = -J_ref * skew(p_ref);
-        H_ll.noalias() += J_l.transpose() * J_l;
-        H_lf.noalias() += J_l.transpose() * J_f;
-        H_ff.noalias() += J_f.transpose() * J_f;
-        system.ssr += (pixel - view.image_points[i]).squaredNorm();
-        ++system.num_points;
+        // Scatter the local blocks into the camera's and its pose's rows.
+        const auto row = [&](int l) { return l < k ? camera.offset + l : camera.pose_offset + (l - k); };
+        for (int a = 0; a < local; ++a) {
+          H_xf.row(row(a)) += H_lf.row(a);
+          partial.b[row(a)] += g_l[a];
+          for (int c = 0; c < local; ++c) partial.S(row(a), row(c)) += H_ll(a, c);
+        }
+        H_ff += H_ff_o;
+        if (per_camera) {
+          ObservationBlocks blocks;
+          blocks.camera = static_cast<size_t>(o.camera);
+          for (int a = 0; a < local; ++a) blocks.rows[static_cast<size_t>(a)] = row(a);
+          blocks.H_ll = H_ll;
+          blocks.H_lf = H_lf;
+          blocks.H_ff = H_ff_o;
+          observation_blocks.push_back(blocks);
+        }
       }
-      // Scatter the local blocks into the camera's and its pose's rows.
-      const auto row = [&](int l) { return l < k ? camera.offset + l : camera.pose_offset + (l - k); };
-      for (int a = 0; a < local; ++a) {
-        H_xf.row(row(a)) += H_lf.row(a);
-        for (int c = 0; c < local; ++c) system.S(row(a), row(c)) += H_ll(a, c);
+      const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H_ff);
+      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+        partial.ok = false;
+        return;
+      }
+      H_ff_inv_H_fx = ldlt.solve(H_xf.transpose());
+      partial.S.noalias() -= H_xf * H_ff_inv_H_fx;
+      partial.b.noalias() -= H_ff_inv_H_fx.transpose() * g_f;
+      if (keep_frames) system.frames[f] = {ldlt, H_xf, g_f};
+      // E^T H_o E = H_xx - H_xf G - G^T H_fx + G^T H_ff G, G = H_ff^-1 H_fx (this frame's),
+      // H_xx and H_xf nonzero only in the observation's local rows.
+      for (const ObservationBlocks& blocks : observation_blocks) {
+        Eigen::MatrixXd& R = partial.R[blocks.camera];
+        const int local = static_cast<int>(blocks.H_ll.rows());
+        H_lf_G.noalias() = blocks.H_lf * H_ff_inv_H_fx;  // local x size
+        for (int a = 0; a < local; ++a) {
+          const int row = blocks.rows[static_cast<size_t>(a)];
+          R.row(row) -= H_lf_G.row(a);
+          R.col(row) -= H_lf_G.row(a).transpose();
+          for (int c = 0; c < local; ++c) R(row, blocks.rows[static_cast<size_t>(c)]) += blocks.H_ll(a, c);
+        }
+        R.noalias() += H_ff_inv_H_fx.transpose() * (blocks.H_ff * H_ff_inv_H_fx);
+        partial.frame_leverage[blocks.camera] += ldlt.solve(blocks.H_ff).trace();
       }
     }
-    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H_ff);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return system;
-    system.S.noalias() -= H_xf * ldlt.solve(H_xf.transpose());
+  });
+  system.S.setZero(size, size);
+  system.b.setZero(size);
+  if (per_camera) {
+    system.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
+    system.frame_leverage.assign(num_cameras, 0.0);
   }
-  system.ok = system.S.allFinite() && std::isfinite(system.ssr);
+  for (const Partial& partial : partials) {
+    if (!partial.ok) return system;
+    system.S += partial.S;
+    system.b += partial.b;
+    system.ssr += partial.ssr;
+    for (size_t c = 0; c < system.R.size(); ++c) {
+      system.R[c] += partial.R[c];
+      system.frame_leverage[c] += partial.frame_leverage[c];
+    }
+  }
+  system.ok = system.S.allFinite() && system.b.allFinite() && std::isfinite(system.ssr);
   return system;
 }
 
-// S^-1 after Jacobi scaling; false when S is (nearly) singular.
+// S^-1 after Jacobi scaling, as for one camera (detail::invert_jacobi_scaled); false when S
+// is (nearly) singular, with `*weakest` the index of the least determined direction.
 bool invert(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse, int* weakest) {
-  const int k = static_cast<int>(S.rows());
-  if (k == 0) {
-    inverse->resize(0, 0);
-    return true;
+  Eigen::VectorXd direction;
+  if (detail::invert_jacobi_scaled(S, inverse, &direction)) return true;
+  if (direction.size() > 0) direction.cwiseAbs().maxCoeff(weakest);
+  return false;
+}
+
+// Gauss-Newton on the joint problem from a point near its minimum, without Ceres, as
+// detail::gauss_newton_polish does for one camera: each step solves the reduced system and
+// back-substitutes the frame poses. Stops at the minimum as the tolerances define it (a
+// relative step below `parameter_tolerance`, or a predicted decrease of the sum of squares
+// below `function_tolerance` of it) and returns true, with `*iterations` the steps taken; false, with every camera, pose
+// and frame as it was, if a step fails to lower the cost, the system is singular (Ceres'
+// damped steps are the way on from there) or `max_iterations` do not reach the minimum.
+bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observations,
+                      const RigObservations& rig, int size, const CalibrationOptions& solver,
+                      std::vector<CameraState>* cameras, std::vector<SE3>* T_ref_board,
+                      int* iterations) {
+  std::vector<CameraParams> start_params;
+  std::vector<SE3> start_T_cam_ref;
+  for (const CameraState& camera : *cameras) {
+    start_params.push_back(camera.params);
+    start_T_cam_ref.push_back(camera.T_cam_ref);
   }
-  Eigen::VectorXd scale(k);
-  for (int i = 0; i < k; ++i) scale[i] = S(i, i) > 0.0 ? 1.0 / std::sqrt(S(i, i)) : 0.0;
-  const Eigen::MatrixXd S_scaled = scale.asDiagonal() * S * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(S_scaled);
-  if (eigen.info() != Eigen::Success) return false;
-  if (!(scale.minCoeff() > 0.0) || !(eigen.eigenvalues()[0] > 1e-12 * eigen.eigenvalues()[k - 1])) {
-    eigen.eigenvectors().col(0).cwiseAbs().maxCoeff(weakest);
+  const std::vector<SE3> start_T_ref_board = *T_ref_board;
+  const auto give_up = [&] {
+    for (size_t c = 0; c < cameras->size(); ++c) {
+      (*cameras)[c].params = start_params[c];
+      (*cameras)[c].T_cam_ref = start_T_cam_ref[c];
+    }
+    *T_ref_board = start_T_ref_board;
     return false;
+  };
+  double previous_ssr = std::numeric_limits<double>::infinity();
+  for (int iteration = 0; iteration < solver.max_iterations; ++iteration) {
+    *iterations = iteration;
+    RigSystem system = rig_system(*cameras, frame_observations, *T_ref_board, rig, size,
+                                  solver.num_threads, true);
+    if (!system.ok || !(system.ssr <= previous_ssr * (1.0 + 1e-12))) return give_up();
+    Eigen::MatrixXd inverse;
+    int weakest = -1;
+    if (!invert(system.S, &inverse, &weakest)) return give_up();
+    const Eigen::VectorXd dx = size > 0 ? Eigen::VectorXd(-inverse * system.b) : Eigen::VectorXd();
+    // g^T H^-1 g by blocks: the reduced part plus each frame's.
+    double predicted_decrease = size > 0 ? -dx.dot(system.b) : 0.0;
+    double step_norm = 0.0;
+    std::vector<CameraParams> camera_steps(cameras->size());
+    for (size_t c = 0; c < cameras->size(); ++c) {
+      const CameraState& camera = (*cameras)[c];
+      const int k = static_cast<int>(camera.basis.cols());
+      camera_steps[c] = k > 0 ? CameraParams(camera.basis * dx.segment(camera.offset, k))
+                              : CameraParams(CameraParams::Zero(camera.params.size()));
+      step_norm = std::max(
+          step_norm, camera_steps[c].cwiseQuotient(camera.params.cwiseAbs().cwiseMax(1.0)).norm());
+      if (camera.pose_offset >= 0) {
+        step_norm = std::max(step_norm, dx.segment<6>(camera.pose_offset).norm());
+      }
+    }
+    std::vector<Vector6d> frame_steps(T_ref_board->size(), Vector6d::Zero());
+    for (size_t f = 0; f < frame_observations.size(); ++f) {
+      if (frame_observations[f].empty()) continue;
+      const RigFrameBlocks& blocks = system.frames[f];
+      frame_steps[f] = -blocks.H_ff.solve(
+          size > 0 ? Vector6d(blocks.g_f + blocks.H_xf.transpose() * dx) : blocks.g_f);
+      step_norm = std::max(step_norm, frame_steps[f].norm());
+      predicted_decrease += blocks.g_f.dot(blocks.H_ff.solve(blocks.g_f));
+    }
+    if (!std::isfinite(step_norm) || !std::isfinite(predicted_decrease)) return give_up();
+    if (step_norm < solver.parameter_tolerance) return true;  // At the minimum, to the tolerance.
+    for (size_t c = 0; c < cameras->size(); ++c) {
+      CameraState& camera = (*cameras)[c];
+      camera.params += camera_steps[c];
+      if (camera.pose_offset >= 0) {
+        camera.T_cam_ref = SE3::exp(dx.segment<6>(camera.pose_offset)) * camera.T_cam_ref;
+      }
+    }
+    for (size_t f = 0; f < frame_observations.size(); ++f) {
+      if (!frame_observations[f].empty()) (*T_ref_board)[f] = SE3::exp(frame_steps[f]) * (*T_ref_board)[f];
+    }
+    *iterations = iteration + 1;
+    if (predicted_decrease <= solver.function_tolerance * system.ssr) return true;
+    previous_ssr = system.ssr;
   }
-  *inverse = scale.asDiagonal() * eigen.eigenvectors() *
-             eigen.eigenvalues().cwiseInverse().asDiagonal() * eigen.eigenvectors().transpose() *
-             scale.asDiagonal();
-  return inverse->allFinite();
+  return give_up();
 }
 
 std::string join(const std::vector<std::string>& names) {
@@ -669,15 +857,40 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       if (!frame_observations[f].empty()) T_ref_board[f] = SE3::from_parameters(&frame_blocks[7 * f]);
     }
   };
+  const auto load_blocks = [&] {
+    for (size_t c = 0; c < num_cameras; ++c) {
+      camera_blocks[c] = cameras[c].params;
+      cameras[c].T_cam_ref.to_parameters(pose_blocks[c].data());
+    }
+    for (size_t f = 0; f < num_frames; ++f) {
+      if (!frame_observations[f].empty()) T_ref_board[f].to_parameters(&frame_blocks[7 * f]);
+    }
+  };
+  // The joint least-squares fit on the current inliers. The start (each camera alone, the
+  // poses averaged) is next to the minimum: Gauss-Newton on the reduced system reaches it
+  // in a few steps, each one pass over the frames.
+  // Ceres (Levenberg-Marquardt, damped) from the same start where Gauss-Newton fails (a step
+  // that does not lower the cost, or a singular system such as a ds camera at xi = 0).
+  std::string solver_message;
   const auto solve = [&] {
+    int gauss_newton_iterations = 0;
+    if (rig_gauss_newton(frame_observations, rig, size, solver, &cameras, &T_ref_board,
+                         &gauss_newton_iterations)) {
+      result.iterations += gauss_newton_iterations;
+      result.converged = true;
+      solver_message = "Gauss-Newton on the reduced system: converged in " +
+                       std::to_string(gauss_newton_iterations) + " steps";
+      return;
+    }
+    load_blocks();
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options, &problem, &summary);
     read_back();
     result.iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
     result.converged = summary.termination_type == ceres::CONVERGENCE;
-    return summary;
+    solver_message = summary.message;
   };
-  ceres::Solver::Summary summary = solve();
+  solve();
 
   // --- Outliers, per camera: each camera's own robust sigma, to a fixed point ---
   std::vector<Eigen::Vector2d> residuals;
@@ -696,12 +909,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     }
     std::vector<double> threshold(num_cameras, 0.0);
     for (size_t c = 0; c < num_cameras; ++c) {
-      double sigma = detail::kMinRobustSigmaPx;
-      if (!norms[c].empty()) {
-        auto middle = norms[c].begin() + static_cast<std::ptrdiff_t>(norms[c].size() / 2);
-        std::nth_element(norms[c].begin(), middle, norms[c].end());
-        sigma = std::max(sigma, *middle / std::sqrt(2.0 * std::log(2.0)));
-      }
+      const double sigma = std::max(detail::robust_sigma_of_norms(&norms[c]), detail::kMinRobustSigmaPx);
       threshold[c] = options.cameras[options.cameras.size() == 1 ? 0 : c].outlier_threshold * sigma;
     }
     bool changed = false;
@@ -745,7 +953,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       settled = true;
       break;
     }
-    summary = solve();
+    solve();
   }
   if (!settled) {
     result.warnings.push_back("outlier rejection in the joint solve did not settle in " +
@@ -804,7 +1012,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     calibration.stages.push_back({"rig", calibration.rms_px});
     calibration.iterations = result.iterations;
     calibration.converged = result.converged;
-    calibration.solver_message = summary.message;
+    calibration.solver_message = solver_message;
     result.cameras[c].rms_px = calibration.rms_px;
     result.cameras[c].T_cam_ref = cameras[c].T_cam_ref;
     ssr += camera_ssr[c];
@@ -839,13 +1047,15 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   if (!result.converged) {
     return fail(std::move(result), Status::kNoConvergence,
                 "the joint solve did not converge in " + std::to_string(result.iterations) +
-                    " iterations (" + summary.message + ")",
+                    " iterations (" + solver_message + ")",
                 start);
   }
 
-  // --- Covariance, the frame poses eliminated: sigma^2 S^-1, sigma^2 = SSR / (2N - p) ---
+  // --- Covariance, the frame poses eliminated, each camera with its own pixel noise ---
   result.num_free_parameters = size + 6 * used_frames;
-  RigSystem system = rig_system(cameras, frame_observations, T_ref_board, rig, size);
+  const int threads = solver.num_threads;
+  RigSystem system =
+      rig_system(cameras, frame_observations, T_ref_board, rig, size, threads, false, true);
   Eigen::MatrixXd inverse;
   int weakest = -1;
   bool inverted = system.ok && invert(system.S, &inverse, &weakest);
@@ -887,10 +1097,12 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
         held[c].pose_offset = held_size;
         held_size += 6;
       }
-      const RigSystem held_system = rig_system(held, frame_observations, T_ref_board, rig, held_size);
+      RigSystem held_system =
+          rig_system(held, frame_observations, T_ref_board, rig, held_size, threads, false, true);
       int held_weakest = -1;
       if (held_system.ok && invert(held_system.S, &inverse, &held_weakest)) {
         inverted = true;
+        system = std::move(held_system);
         for (size_t c = 0; c < num_cameras; ++c) {
           cameras[c].basis = held[c].basis;
           cameras[c].offset = held[c].offset;
@@ -924,24 +1136,54 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     result.warnings.push_back("no redundancy (2 x points <= free parameters): standard "
                               "deviations cannot be estimated and are reported as 0");
   }
+  // The cameras' pixel noise differs (other sensors, lenses, detections): each camera's
+  // sigma_c^2 = SSR_c / dof_c from its own residuals, dof_c = 2 N_c - tr(H^-1 H_c) its share
+  // of the degrees of freedom (the leverage of its residuals; the shares add up to 2N - p,
+  // and with equal sigmas this is the pooled SSR / (2N - p)). With the frames eliminated,
+  // tr(H^-1 H_c) = tr(S^-1 R_c) + sum_f tr(H_ff^-1 H_c,ff) (rig_system). The fit is
+  // unweighted least squares, as cv::stereoCalibrate's, so its covariance under per-camera
+  // noise is the sandwich S^-1 (sum_c sigma_c^2 R_c) S^-1 (= sigma^2 S^-1 for equal sigmas).
+  // A camera with no redundancy of its own (dof_c <= 0) falls back to the pooled sigma.
   const double sigma2 = dof > 0 ? ssr / dof : 0.0;
+  // The system's size: `size`, or less with a coefficient held above.
+  const int covariance_size = static_cast<int>(system.S.rows());
+  std::vector<double> camera_sigma2(num_cameras, sigma2);
+  if (dof > 0) {
+    bool own = true;
+    for (size_t c = 0; c < num_cameras && own; ++c) {
+      const double leverage =
+          (covariance_size > 0 ? inverse.cwiseProduct(system.R[c].transpose()).sum() : 0.0) +
+          system.frame_leverage[c];
+      const double camera_dof = 2.0 * camera_points[c] - leverage;
+      own = camera_dof > 0.0 && std::isfinite(camera_dof);
+      if (own) camera_sigma2[c] = camera_ssr[c] / camera_dof;
+    }
+    if (!own) std::fill(camera_sigma2.begin(), camera_sigma2.end(), sigma2);
+  }
+  Eigen::MatrixXd covariance = Eigen::MatrixXd::Zero(covariance_size, covariance_size);
+  if (covariance_size > 0) {
+    Eigen::MatrixXd noise = Eigen::MatrixXd::Zero(covariance_size, covariance_size);
+    for (size_t c = 0; c < num_cameras; ++c) noise += camera_sigma2[c] * system.R[c];
+    covariance = inverse * noise * inverse;
+    covariance = 0.5 * (covariance + covariance.transpose()).eval();
+  }
   for (size_t c = 0; c < num_cameras; ++c) {
     CalibrationResult& calibration = result.cameras[c].calibration;
     const int n = calibration.camera.num_params();
     const int k = static_cast<int>(cameras[c].basis.cols());
     calibration.covariance.setZero(n, n);
     if (k > 0) {
-      calibration.covariance = sigma2 * cameras[c].basis *
-                               inverse.block(cameras[c].offset, cameras[c].offset, k, k) *
+      calibration.covariance = cameras[c].basis *
+                               covariance.block(cameras[c].offset, cameras[c].offset, k, k) *
                                cameras[c].basis.transpose();
     }
     calibration.std_dev = calibration.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     calibration.num_free_parameters = result.num_free_parameters;
-    calibration.pixel_noise_px = std::sqrt(sigma2);
+    calibration.pixel_noise_px = std::sqrt(camera_sigma2[c]);
     if (cameras[c].pose_offset < 0) continue;
     // [rho; phi] (left perturbation) to [phi; dt]: dt = rho - [t]_x phi.
     const Eigen::Matrix<double, 6, 6> C_tangent =
-        sigma2 * inverse.block<6, 6>(cameras[c].pose_offset, cameras[c].pose_offset);
+        covariance.block<6, 6>(cameras[c].pose_offset, cameras[c].pose_offset);
     Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
     J.block<3, 3>(0, 3).setIdentity();
     J.block<3, 3>(3, 0).setIdentity();

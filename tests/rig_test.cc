@@ -5,6 +5,8 @@
 // failures (cameras not connected, malformed input).
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <memory>
 #include <random>
 
 #include <ceres/gradient_checker.h>
@@ -92,6 +94,51 @@ TEST(RigCostTest, JacobiansMatchNumericDifferentiation) {
   const double* parameters[] = {params.data(), T_cam_ref.data(), T_ref_board.data()};
   ceres::GradientChecker::ProbeResults results;
   EXPECT_TRUE(checker.Probe(parameters, 1e-5, &results)) << results.error_log;
+}
+
+// The rig's cost is the single camera's at T_cam_board = T_cam_ref * T_ref_board: the same
+// residuals, bit for bit, and the composition's Jacobians against central differences.
+TEST(RigCostTest, IsTheSingleCameraCostAtTheComposedPose) {
+  const Camera camera = rig_camera(1);
+  const std::vector<Eigen::Vector2d> board = {{0.0, 0.0}, {1.0, 0.5}, {-0.7, 1.2}};
+  const std::vector<Eigen::Vector2d> image = {{500.0, 500.0}, {530.0, 520.0}, {480.0, 560.0}};
+  const SE3 T_cam_ref(so3_exp(Eigen::Vector3d(0.1, -0.2, 0.05)), Eigen::Vector3d(-0.4, 0.1, 0.2));
+  const SE3 T_ref_board(so3_exp(Eigen::Vector3d(0.3, 0.2, -0.1)), Eigen::Vector3d(0.2, -0.3, 6.0));
+  std::array<double, 7> a{}, b{}, composed{}, expected{};
+  T_cam_ref.to_parameters(a.data());
+  T_ref_board.to_parameters(b.data());
+  Eigen::Matrix<double, 7, 7, Eigen::RowMajor> J_a, J_b;
+  compose_pose_parameters(a.data(), b.data(), composed.data(), J_a.data(), J_b.data());
+  (T_cam_ref * T_ref_board).to_parameters(expected.data());
+  const double sign = composed[3] * expected[3] < 0.0 ? -1.0 : 1.0;  // q and -q
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_NEAR(composed[i], (i < 4 ? sign : 1.0) * expected[i], 1e-14) << i;
+  }
+  // The composition is a polynomial in the 7-vectors: central differences are exact to
+  // rounding, off the unit sphere too.
+  const double h = 1e-6;
+  for (int j = 0; j < 7; ++j) {
+    for (int which = 0; which < 2; ++which) {
+      std::array<double, 7> plus_a = a, minus_a = a, plus_b = b, minus_b = b;
+      (which == 0 ? plus_a : plus_b)[j] += h;
+      (which == 0 ? minus_a : minus_b)[j] -= h;
+      std::array<double, 7> plus{}, minus{};
+      compose_pose_parameters(plus_a.data(), plus_b.data(), plus.data(), nullptr, nullptr);
+      compose_pose_parameters(minus_a.data(), minus_b.data(), minus.data(), nullptr, nullptr);
+      for (int i = 0; i < 7; ++i) {
+        EXPECT_NEAR((which == 0 ? J_a : J_b)(i, j), (plus[i] - minus[i]) / (2.0 * h), 1e-8)
+            << (which == 0 ? "T_ab" : "T_bc") << " d" << i << "/d" << j;
+      }
+    }
+  }
+  const RigViewCost rig_cost(camera.model(), board, image);
+  const ViewReprojectionCost view_cost(camera.model(), board, image);
+  const double* rig_parameters[] = {camera.params().data(), a.data(), b.data()};
+  const double* view_parameters[] = {camera.params().data(), composed.data()};
+  std::vector<double> rig_residuals(6), view_residuals(6);
+  ASSERT_TRUE(rig_cost.Evaluate(rig_parameters, rig_residuals.data(), nullptr));
+  ASSERT_TRUE(view_cost.Evaluate(view_parameters, view_residuals.data(), nullptr));
+  EXPECT_EQ(rig_residuals, view_residuals);
 }
 
 TEST(RigTest, StereoExactRecoveryWithoutNoise) {
@@ -183,6 +230,109 @@ TEST(RigTest, DroppedViewsAreInNoPointCount) {
   EXPECT_EQ(result.num_points, total);
 }
 
+// The joint solve (Gauss-Newton on the reduced system) stops at the minimum Ceres finds:
+// a Ceres problem of the same costs, started at calibrate_rig()'s answer and solved to
+// tight tolerances, moves no parameter by more than 1e-6 of its standard deviation.
+TEST(RigTest, JointSolveEndsAtTheLeastSquaresMinimum) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  so.noise_px = 0.3;
+  const SyntheticRig rig = stereo(so);
+  RigOptions options = rig_options(rig);
+  for (CalibrationOptions& o : options.cameras) o.reject_outliers = false;
+  const RigResult result = calibrate_rig(rig.noisy, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_NE(result.cameras[1].calibration.solver_message.find("Gauss-Newton"), std::string::npos)
+      << result.cameras[1].calibration.solver_message;
+
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  SE3Manifold se3;
+  std::vector<CameraParams> params;
+  for (const RigCameraResult& c : result.cameras) params.push_back(c.calibration.camera.params());
+  std::array<double, 7> T_cam_ref{};
+  result.cameras[1].T_cam_ref.to_parameters(T_cam_ref.data());
+  std::vector<std::array<double, 7>> frames(result.frames.size());
+  std::deque<ViewReprojectionCost> reference_costs;
+  std::deque<RigViewCost> rig_costs;
+  for (size_t c = 0; c < 2; ++c) {
+    const RigCameraObservations& camera = rig.noisy.cameras[c];
+    for (size_t k = 0; k < camera.views.size(); ++k) {
+      const size_t f = static_cast<size_t>(camera.frames[k]);
+      ASSERT_TRUE(result.frames[f].used);
+      result.frames[f].T_ref_board.to_parameters(frames[f].data());
+      const View& view = camera.views[k];
+      if (c == 0) {
+        reference_costs.emplace_back(rig.cameras[c].model(), view.board_points, view.image_points);
+        problem.AddResidualBlock(&reference_costs.back(), nullptr, params[c].data(), frames[f].data());
+      } else {
+        rig_costs.emplace_back(rig.cameras[c].model(), view.board_points, view.image_points);
+        problem.AddResidualBlock(&rig_costs.back(), nullptr, params[c].data(), T_cam_ref.data(),
+                                 frames[f].data());
+      }
+      problem.SetManifold(frames[f].data(), &se3);
+    }
+  }
+  problem.SetManifold(T_cam_ref.data(), &se3);
+  std::vector<std::unique_ptr<ceres::SubsetManifold>> no_skew;
+  for (size_t c = 0; c < 2; ++c) {
+    no_skew.push_back(std::make_unique<ceres::SubsetManifold>(static_cast<int>(params[c].size()),
+                                                              std::vector<int>{kSkew}));
+    problem.SetManifold(params[c].data(), no_skew.back().get());
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_SCHUR;
+  solver.function_tolerance = 1e-15;
+  solver.gradient_tolerance = 1e-14;
+  solver.parameter_tolerance = 1e-12;
+  solver.max_num_iterations = 50;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  for (size_t c = 0; c < 2; ++c) {
+    const CalibrationResult& cal = result.cameras[c].calibration;
+    for (int i = 0; i < cal.camera.num_params(); ++i) {
+      if (!cal.estimated[static_cast<size_t>(i)]) continue;
+      EXPECT_LT(std::abs(params[c][i] - cal.camera.params()[i]), 1e-6 * cal.std_dev[i])
+          << "camera " << c << " " << cal.camera.param_name(i);
+    }
+  }
+  const SE3 moved = SE3::from_parameters(T_cam_ref.data());
+  const Eigen::Vector3d dphi =
+      so3_log(moved.quaternion() * result.cameras[1].T_cam_ref.quaternion().conjugate());
+  const Eigen::Vector3d dt = moved.translation() - result.cameras[1].T_cam_ref.translation();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(std::abs(dphi[i]) * 180.0 / M_PI, 1e-6 * result.cameras[1].T_cam_ref_std_dev[i]) << i;
+    EXPECT_LT(std::abs(dt[i]), 1e-6 * result.cameras[1].T_cam_ref_std_dev[3 + i]) << i;
+  }
+}
+
+// The joint solve's passes over the frames run in fixed chunks of frames on all cores
+// (num_threads 0; Ceres then stays on one): the same bits as on one thread.
+TEST(RigTest, SameBitsOnAnyNumberOfThreads) {
+  SyntheticRigOptions so;
+  so.num_frames = 70;  // Three chunks of frames.
+  so.rows = 5;
+  so.cols = 7;
+  so.noise_px = 0.3;
+  const SyntheticRig rig = stereo(so);
+  RigOptions one = rig_options(rig), all = one;
+  for (CalibrationOptions& o : all.cameras) o.num_threads = 0;
+  const RigResult a = calibrate_rig(rig.noisy, one);
+  const RigResult b = calibrate_rig(rig.noisy, all);
+  ASSERT_TRUE(a.ok()) << a.message;
+  ASSERT_TRUE(b.ok()) << b.message;
+  for (size_t c = 0; c < 2; ++c) {
+    EXPECT_EQ(a.cameras[c].calibration.camera.params(), b.cameras[c].calibration.camera.params());
+    EXPECT_EQ(a.cameras[c].calibration.std_dev, b.cameras[c].calibration.std_dev);
+    EXPECT_EQ(a.cameras[c].T_cam_ref.matrix(), b.cameras[c].T_cam_ref.matrix());
+    EXPECT_EQ(a.cameras[c].T_cam_ref_covariance, b.cameras[c].T_cam_ref_covariance);
+  }
+  EXPECT_EQ(a.rms_px, b.rms_px);
+}
+
 // Each camera's result carries the rig's noise, not its solo run's, and no mean-pcam block
 // (the solo one was of other board units and another fit): projection_uncertainty() says
 // not available.
@@ -194,18 +344,18 @@ TEST(RigTest, CamerasCarryTheRigsNoiseAndNoSoloUncertainty) {
   const SyntheticRig rig = stereo(so);
   const RigResult result = calibrate_rig(rig.noisy, rig_options(rig));
   ASSERT_TRUE(result.ok()) << result.message;
-  const double sigma = result.cameras[0].calibration.pixel_noise_px;
-  EXPECT_GT(sigma, 0.2);
-  EXPECT_LT(sigma, 0.4);
+  // Each camera's sigma_c^2 = SSR_c / dof_c from the joint solve, the dof_c adding up to
+  // 2 N - p.
+  double dof = 0.0;
   for (const RigCameraResult& camera : result.cameras) {
     const CalibrationResult& c = camera.calibration;
-    EXPECT_EQ(c.pixel_noise_px, sigma) << camera.name;
+    EXPECT_GT(c.pixel_noise_px, 0.2) << camera.name;
+    EXPECT_LT(c.pixel_noise_px, 0.4) << camera.name;
     EXPECT_EQ(c.camera_frame_covariance.size(), 0) << camera.name;
     EXPECT_FALSE(projection_uncertainty(c, Eigen::Vector2d(c.camera.params()[kCx], c.camera.params()[kCy]), 1000.0).ok) << camera.name;
+    dof += c.rms_px * c.rms_px * c.num_points / (c.pixel_noise_px * c.pixel_noise_px);
   }
-  // sigma^2 = SSR / (2 N - p) over the joint solve.
-  const double ssr = result.rms_px * result.rms_px * result.num_points;
-  EXPECT_NEAR(sigma * sigma, ssr / (2.0 * result.num_points - result.num_free_parameters), 1e-9);
+  EXPECT_NEAR(dof, 2.0 * result.num_points - result.num_free_parameters, 1e-6 * dof);
   const CalibrationResult alone = calibrate(rig.noisy.cameras[1].views, rig_options(rig).cameras[1]);
   ASSERT_TRUE(alone.ok());
   EXPECT_GT(alone.camera_frame_covariance.size(), 0);
@@ -238,6 +388,9 @@ TEST(RigTest, DoubleSphereAtXiZeroHoldsXiForTheCovariance) {
   }
   EXPECT_TRUE(warned);
   EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 1e-6);
+  // S is singular at xi = 0: Gauss-Newton gives up and Ceres' damped steps (the rig's
+  // composed cost) reach the minimum.
+  EXPECT_EQ(ds.solver_message.find("Gauss-Newton"), std::string::npos) << ds.solver_message;
 }
 
 // A view the solo fit explains (its pose absorbs a 4 px shift of every corner) but the
@@ -330,7 +483,10 @@ TEST(RigTest, FourCamerasTruthWithinThreeStandardDeviations) {
 
 // Over repeated noise draws on one geometry, the spread of T_cam_ref's error against the
 // standard deviation calibrate_rig() reports: within 10% pooled over the six components,
-// 20% each (200 draws: the spread itself is known to about 5%).
+// 20% each (200 draws: the spread itself is known to about 5%). The two cameras' noise
+// differs (0.25 and 0.6 px): each camera's intrinsics' standard deviations follow its own
+// noise (fx, fy, cx, cy of each against their spread, the same tolerances), where one
+// pooled sigma would overstate the first camera's by 1.7 and understate the second's.
 TEST(RigTest, ExtrinsicStandardDeviationsMatchMonteCarloSpread) {
   SyntheticRigOptions so;
   so.num_frames = 12;
@@ -340,17 +496,30 @@ TEST(RigTest, ExtrinsicStandardDeviationsMatchMonteCarloSpread) {
   const RigOptions options = rig_options(rig);
   const int draws = 200;
   std::mt19937_64 rng(777);
-  std::normal_distribution<double> gauss(0.0, 0.4);
+  const double noise_px[] = {0.25, 0.6};
+  std::normal_distribution<double> gauss(0.0, 1.0);
   Vector6d sum = Vector6d::Zero(), sum_sq = Vector6d::Zero(), reported = Vector6d::Zero();
+  // fx fy cx cy of camera 0, then of camera 1.
+  Eigen::Matrix<double, 8, 1> in_sum = Eigen::Matrix<double, 8, 1>::Zero(), in_sum_sq = in_sum,
+                              in_reported = in_sum;
   for (int draw = 0; draw < draws; ++draw) {
     RigObservations noisy = rig.clean;
-    for (auto& camera : noisy.cameras) {
-      for (auto& view : camera.views) {
-        for (auto& p : view.image_points) p += Eigen::Vector2d(gauss(rng), gauss(rng));
+    for (size_t c = 0; c < noisy.cameras.size(); ++c) {
+      for (auto& view : noisy.cameras[c].views) {
+        for (auto& p : view.image_points) p += noise_px[c] * Eigen::Vector2d(gauss(rng), gauss(rng));
       }
     }
     const RigResult result = calibrate_rig(noisy, options);
     ASSERT_TRUE(result.ok()) << result.message;
+    for (size_t c = 0; c < 2; ++c) {
+      const CalibrationResult& cal = result.cameras[c].calibration;
+      for (int i = 0; i < 4; ++i) {
+        const double e = cal.camera.params()[i] - rig.cameras[c].params()[i];
+        in_sum[4 * static_cast<int>(c) + i] += e;
+        in_sum_sq[4 * static_cast<int>(c) + i] += e * e;
+        in_reported[4 * static_cast<int>(c) + i] += cal.std_dev[i] / draws;
+      }
+    }
     const RigCameraResult& camera = result.cameras[1];
     Vector6d e;
     e << so3_log(camera.T_cam_ref.quaternion() * rig.T_cam_ref[1].quaternion().conjugate()),
@@ -369,6 +538,19 @@ TEST(RigTest, ExtrinsicStandardDeviationsMatchMonteCarloSpread) {
     pooled += ratio / 6.0;
   }
   EXPECT_NEAR(pooled, 1.0, 0.1);
+  for (int c = 0; c < 2; ++c) {
+    double camera_pooled = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      const int j = 4 * c + i;
+      const double mean = in_sum[j] / draws;
+      const double empirical = std::sqrt((in_sum_sq[j] - draws * mean * mean) / (draws - 1));
+      const double ratio = empirical / in_reported[j];
+      EXPECT_NEAR(ratio, 1.0, 0.2) << "camera " << c << " parameter " << i << ": empirical "
+                                    << empirical << ", reported " << in_reported[j];
+      camera_pooled += ratio / 4.0;
+    }
+    EXPECT_NEAR(camera_pooled, 1.0, 0.1) << "camera " << c;
+  }
 }
 
 TEST(RigTest, RigOfOneIsCalibrate) {

@@ -26,7 +26,9 @@
 // with a warning naming camera and frame; then the joint solve
 // with outliers rejected per camera (a view mostly outliers, beyond its camera's
 // max_outlier_fraction, dropped as calibrate() drops one), the frame poses eliminated (Schur complement) so that
-// every step is linear in the number of frames. A camera whose joint RMS is more than
+// every step is linear in the number of frames: Gauss-Newton on that reduced system, Ceres'
+// Levenberg-Marquardt where a step fails. The covariance takes each camera's residuals
+// with that camera's own pixel noise. A camera whose joint RMS is more than
 // twice and 0.5 px above its solo RMS gets a warning. A rig of one camera is calibrate().
 #pragma once
 
@@ -70,7 +72,9 @@ struct RigCameraResult {
   /// The camera as calibrate() reports one, from the joint solve: parameters, their
   /// standard deviations and covariance (the frame poses and the other cameras' parameters
   /// eliminated), per-view residuals and RMS, views' T_cam_board = T_cam_ref * T_ref_board,
-  /// pixel_noise_px the rig's sigma (the same for every camera). camera_frame_covariance is
+  /// pixel_noise_px this camera's own sigma in the joint solve (SSR_c / dof_c, its share of
+  /// the degrees of freedom; the covariance takes each camera's residuals with its own
+  /// sigma, docs/method.md "Rigs"). camera_frame_covariance is
   /// empty: projection_uncertainty() is not available for a rig camera (not ok).
   CalibrationResult calibration;
   /// Reference camera to this camera: p_cam = T_cam_ref * p_ref; translation in board units.
