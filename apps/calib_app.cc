@@ -1074,7 +1074,10 @@ InputViews load_image_views(const AppOptions& options) {
     line << "Detection: " << (options.circles->asymmetric ? "asymmetric" : "symmetric")
          << " circle grids of " << options.pattern.width << " x " << options.pattern.height
          << " circles in " << input.corners.size() << " of " << found.num_images << " images, "
-         << format("%.2f s", found.seconds);
+         << format("%.2f s", found.seconds)
+         << " (centres are the blobs' centroids, which perspective and distortion shift from "
+            "the circles' centres, by more the larger the circles: the standard deviations do "
+            "not include that bias: docs/calib_app.md, \"Circle grids\")";
     input.detection = line.str();
     return input;
   }

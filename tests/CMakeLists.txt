@@ -45,6 +45,8 @@ if(CAMCALIB_BUILD_IO)
   camcalib_add_test(opencv_agreement_test SOURCES opencv_agreement_test.cc LIBS ${OpenCV_LIBS})
   # calibrate_rig() against cv::stereoCalibrate on OpenCV's stereo sample (data/left, data/right).
   camcalib_add_test(rig_opencv_test SOURCES rig_opencv_test.cc LIBS camcalib::io ${OpenCV_LIBS})
+  # The report's axis ticks are an internal of src/io (rig_report_detail.h).
+  target_include_directories(rig_opencv_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
   camcalib_add_test(detect_test SOURCES detect_test.cc LIBS camcalib::io ${OpenCV_LIBS})
   # Rendered images with known truth (support/render.h): the renderer, and calibration
   # from detection to parameters for every model.

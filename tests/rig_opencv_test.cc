@@ -15,6 +15,7 @@
 #include "camcalib/io/rig_io.h"
 #include "camcalib/io/rig_report.h"
 #include "camcalib/rig.h"
+#include "io/rig_report_detail.h"
 
 namespace camcalib {
 namespace {

@@ -685,6 +685,11 @@ class DetectRun {
 
   bool check_arguments(const std::string& source, cv::Size pattern, double square,
                        const DetectOptions& options) {
+    if (options.circles && options.charuco) {
+      result_.errors.push_back({source, 0, "both a circle grid and a ChArUco board are given: "
+                                           "choose one target"});
+      return false;
+    }
     if (options.circles) {
       if (const std::optional<std::string> why = check_circle_grid(*options.circles)) {
         result_.errors.push_back({source, 0, *why});

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "camcalib/io/report.h"
+#include "rig_report_detail.h"
 #include "file_util.h"
 #include "image_codecs.h"
 

@@ -102,7 +102,7 @@ struct DetectOptions {
   /// Detect this ChArUco board (charuco.h: detect_charuco(), partial views) instead of a
   /// chessboard; the pattern of detect_corners_in_dir() is then its squares, and the
   /// views are not checked by check_detection() (they have no full grid).
-  std::optional<CharucoBoard> charuco;
+  std::optional<CharucoBoard> charuco;  ///< At most one of `circles` and `charuco`.
   ChessboardDetector detector = ChessboardDetector::kAuto;
   /// cornerSubPix of the classic detector: winSize is the *half* side of the search
   /// window (11 -> 23 x 23 pixels, OpenCV's sample value); zeroZone is (-1, -1); stop

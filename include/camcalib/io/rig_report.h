@@ -28,10 +28,4 @@ cv::Mat draw_visibility(const RigObservations& rig, const RigResult& result);
 /// a failure leaves none). Needs a successful result.
 IoStatus write_rig_report(const std::string& dir, const RigObservations& rig, const RigResult& result);
 
-namespace detail {
-/// The tick values of an axis over [lo, hi]: the multiples of a step of 1, 2 or 5 x 10^k
-/// that gives about `target` intervals, in increasing order (empty unless lo < hi).
-std::vector<double> axis_ticks(double lo, double hi, int target);
-}  // namespace detail
-
 }  // namespace camcalib
