@@ -20,13 +20,16 @@ constexpr double kMaxInitAngleCos = 0.2588;  // cos 75 degrees
 
 // The focal-length search: kCoarseCandidates from kMinFocal to kMaxFocal times the image
 // radius in geometric steps (8% apart), then kFineCandidates between the best one's
-// neighbours (1% apart), each scored on at most kScoredViews views. A coarser scan (16
-// steps, 28% apart) started eucm at 190 degrees in the basin of another minimum
+// neighbours (1% apart). The coarse candidates are scored on at most kCoarseScoredViews
+// views, the fine ones (and the best coarse one again) on at most kScoredViews, so that
+// the search costs the same for 300 views as for 10,000. A coarser scan (16 steps, 28%
+// apart) started eucm at 190 degrees in the basin of another minimum
 // (render_calibration_test, StartFromTruthTest eucm_190).
 constexpr double kMinFocal = 0.12;
 constexpr double kMaxFocal = 5.0;
 constexpr int kCoarseCandidates = 48;
 constexpr int kFineCandidates = 7;
+constexpr size_t kCoarseScoredViews = 12;
 constexpr size_t kScoredViews = 40;
 
 bool has_brown_conrady_layout(const ModelInfo& info) {
@@ -148,25 +151,51 @@ InitialCamera pinhole_closed_form(const std::vector<View>& views,
   return init;
 }
 
-// Median over `sample` of each view's RMS under `camera`, each view's pose from its
-// bearings (infinity for a view whose pose fails).
-double focal_score(const ModelParams& camera, const std::vector<View>& views,
-                   const std::vector<UsableView>& usable, const std::vector<size_t>& sample) {
-  std::vector<double> rms;
-  rms.reserve(sample.size());
-  for (size_t s : sample) {
-    UsableView u = usable[s];
-    const View& view = views[u.index];
-    if (!pose_from_bearings(camera, view, &u.T_cam_board)) {
-      rms.push_back(std::numeric_limits<double>::infinity());
-      continue;
-    }
-    const double ssr = view_ssr(camera, u, view);
-    rms.push_back(std::sqrt(ssr / static_cast<double>(std::max<size_t>(1, view.board_points.size()))));
+// The RMS of one view under `camera`, its pose from its bearings (infinity when the pose
+// fails).
+double view_focal_rms(const ModelParams& camera, const View& view, UsableView u) {
+  if (!pose_from_bearings(camera, view, &u.T_cam_board)) {
+    return std::numeric_limits<double>::infinity();
   }
-  auto middle = rms.begin() + static_cast<std::ptrdiff_t>(rms.size() / 2);
-  std::nth_element(rms.begin(), middle, rms.end());
-  return *middle;
+  const double ssr = view_ssr(camera, u, view);
+  return std::sqrt(ssr / static_cast<double>(std::max<size_t>(1, view.board_points.size())));
+}
+
+// Median over `sample` (indices into `usable`) of each view's RMS under `camera` with fy =
+// focals[j] (fx = ratio fy), for every j: the (candidate, view) pairs shared out among
+// threads, each pair's number independent of the others, so the same for any number.
+std::vector<double> focal_scores(ModelParams camera, double ratio,
+                                 const std::vector<double>& focals,
+                                 const std::vector<View>& views,
+                                 const std::vector<UsableView>& usable,
+                                 const std::vector<size_t>& sample, int num_threads) {
+  const size_t m = sample.size();
+  std::vector<double> rms(focals.size() * m);
+  parallel_over_views(rms.size(), num_threads, [&](int, size_t begin, size_t end) {
+    ModelParams candidate = camera;
+    for (size_t i = begin; i < end; ++i) {
+      candidate.params[kFy] = focals[i / m];
+      candidate.params[kFx] = ratio * focals[i / m];
+      const UsableView& u = usable[sample[i % m]];
+      rms[i] = view_focal_rms(candidate, views[u.index], u);
+    }
+  });
+  std::vector<double> scores(focals.size());
+  for (size_t j = 0; j < focals.size(); ++j) {
+    const auto first = rms.begin() + static_cast<std::ptrdiff_t>(j * m);
+    const auto middle = first + static_cast<std::ptrdiff_t>(m / 2);
+    std::nth_element(first, middle, first + static_cast<std::ptrdiff_t>(m));
+    scores[j] = *middle;
+  }
+  return scores;
+}
+
+// At most `count` indices of [0, n), evenly spread.
+std::vector<size_t> spread_sample(size_t n, size_t count) {
+  std::vector<size_t> sample;
+  const size_t step = std::max<size_t>(1, n / count);
+  for (size_t v = 0; v < n && sample.size() < count; v += step) sample.push_back(v);
+  return sample;
 }
 
 InitialCamera focal_search(const std::vector<View>& views, const CalibrationOptions& options,
@@ -188,33 +217,42 @@ InitialCamera focal_search(const std::vector<View>& views, const CalibrationOpti
     const double radius = image_radius(views, *usable, options, c);
     camera.params[kCx] = c.x();
     camera.params[kCy] = c.y();
-    std::vector<size_t> sample;
-    const size_t n = usable->size();
-    const size_t step = std::max<size_t>(1, n / kScoredViews);
-    for (size_t v = 0; v < n && sample.size() < kScoredViews; v += step) sample.push_back(v);
+    const double ratio = options.fix_aspect_ratio ? options.aspect_ratio : 1.0;
+    // The coarse scan on a few views, the fine one between the best coarse candidate's
+    // neighbours on more: what the search costs does not grow with the number of views.
+    const double coarse_step = std::pow(kMaxFocal / kMinFocal, 1.0 / (kCoarseCandidates - 1));
+    std::vector<double> coarse(kCoarseCandidates);
+    for (int j = 0; j < kCoarseCandidates; ++j) {
+      coarse[static_cast<size_t>(j)] = radius * kMinFocal * std::pow(coarse_step, j);
+    }
+    const std::vector<double> coarse_scores =
+        focal_scores(camera, ratio, coarse, views, *usable,
+                     spread_sample(usable->size(), kCoarseScoredViews), options.num_threads);
     double best_score = std::numeric_limits<double>::infinity();
     double best_focal = 0.0;
-    const double ratio = options.fix_aspect_ratio ? options.aspect_ratio : 1.0;
-    const auto score_focal = [&](double f) {
-      camera.params[kFy] = f;
-      camera.params[kFx] = ratio * f;
-      const double score = focal_score(camera, views, *usable, sample);
-      if (score < best_score) {
-        best_score = score;
-        best_focal = f;
+    for (size_t j = 0; j < coarse.size(); ++j) {
+      if (coarse_scores[j] < best_score) {
+        best_score = coarse_scores[j];
+        best_focal = coarse[j];
       }
-    };
-    const double coarse_step = std::pow(kMaxFocal / kMinFocal, 1.0 / (kCoarseCandidates - 1));
-    for (int j = 0; j < kCoarseCandidates; ++j) {
-      score_focal(radius * kMinFocal * std::pow(coarse_step, j));
     }
     if (std::isfinite(best_score)) {
-      // Between the coarse neighbours of the best, which are already scored.
-      const double centre = best_focal;
+      // The best coarse candidate and fine ones between its neighbours, on more views.
+      std::vector<double> fine = {best_focal};
       for (int j = 1; j <= kFineCandidates; ++j) {
-        const double t = 2.0 * j / (kFineCandidates + 1) - 1.0;  // in (-1, 1), 0 excluded below
         if (2 * j == kFineCandidates + 1) continue;
-        score_focal(centre * std::pow(coarse_step, t));
+        const double t = 2.0 * j / (kFineCandidates + 1) - 1.0;  // in (-1, 1), 0 excluded
+        fine.push_back(best_focal * std::pow(coarse_step, t));
+      }
+      const std::vector<double> fine_scores =
+          focal_scores(camera, ratio, fine, views, *usable,
+                       spread_sample(usable->size(), kScoredViews), options.num_threads);
+      best_score = std::numeric_limits<double>::infinity();
+      for (size_t j = 0; j < fine.size(); ++j) {
+        if (fine_scores[j] < best_score) {
+          best_score = fine_scores[j];
+          best_focal = fine[j];
+        }
       }
     }
     if (!std::isfinite(best_score)) {
@@ -227,9 +265,16 @@ InitialCamera focal_search(const std::vector<View>& views, const CalibrationOpti
     camera.params[kFy] = best_focal;
     camera.params[kFx] = ratio * best_focal;
   }
+  // Every view's pose on all cores; the failures listed in view order.
+  std::vector<char> posed(usable->size(), 0);
+  parallel_over_views(usable->size(), options.num_threads, [&](int, size_t begin, size_t end) {
+    for (size_t v = begin; v < end; ++v) {
+      UsableView& u = (*usable)[v];
+      posed[v] = pose_from_bearings(camera, views[u.index], &u.T_cam_board) ? 1 : 0;
+    }
+  });
   for (size_t v = 0; v < usable->size(); ++v) {
-    UsableView& u = (*usable)[v];
-    if (!pose_from_bearings(camera, views[u.index], &u.T_cam_board)) {
+    if (!posed[v]) {
       init.failed_views.push_back(v);
       init.view_problems.push_back(
           "too few of its corners lie within 75 degrees of the optical axis to initialise its "
