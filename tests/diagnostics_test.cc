@@ -9,6 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "support/monte_carlo.h"
 #include "support/synthetic.h"
 
 namespace camcalib {
@@ -157,6 +158,50 @@ TEST(Diagnostics, FewViewsAndNoTiltAreSaid) {
   ASSERT_TRUE(result.ok()) << result.message;
   EXPECT_THAT(all_warnings(result), AllOf(HasSubstr("only 4 views were used"),
                                           HasSubstr("no board is tilted more than")));
+}
+
+// One draw of bench/mc_study's scene for `id` (tests/support/monte_carlo.h: 12 views of a
+// 6 x 8 board, 0.3 px noise, started at the truth).
+CalibrationResult monte_carlo_draw(CameraModel id, unsigned seed) {
+  const testing::InitSet set = testing::make_init_set(id, 50, 101);
+  SyntheticOptions so;
+  so.num_views = 12;
+  so.rows = 6;
+  so.cols = 8;
+  so.distance = 1.2;
+  so.noise_px = 0.3;
+  so.seed = seed;
+  const double half = 0.5 * set.fov_deg * M_PI / 180.0;
+  const auto scene =
+      testing::make_wide_scene(set.truth, so, 0.95 * std::min(half, set.truth.max_angle()));
+  CalibrationOptions options = sized_options();
+  options.model = id;
+  options.coefficients = testing::spread_coefficients(id);
+  options.initial_guess = set.truth;
+  options.reject_outliers = false;
+  return calibrate(scene.views, options);
+}
+
+// opencv8 with k1 k2 p1 p2 k4 on 105-degree data: k1 and k4 trade off along a lopsided
+// valley, and the reported standard deviations are half the Monte Carlo spread
+// (docs/method.md, "pinhole-radtan and opencv8"): said. On kb4's and eucm's cameras of the
+// same study (within 10% of the spread) nothing is said.
+TEST(Diagnostics, StandardDeviationsTheLinearisationDoesNotDescribeAreSaid) {
+  for (unsigned seed : {1u, 2u}) {
+    const CalibrationResult rational = monte_carlo_draw(CameraModel::kOpencv8, seed);
+    ASSERT_TRUE(rational.ok()) << rational.message;
+    EXPECT_THAT(all_warnings(rational),
+                AllOf(HasSubstr("are a linearisation that does not hold here"), HasSubstr("k1"),
+                      HasSubstr("k4")))
+        << "seed " << seed;
+    for (CameraModel id : {CameraModel::kKb4, CameraModel::kEucm, CameraModel::kPinholeRadtan}) {
+      const CalibrationResult fine = monte_carlo_draw(id, seed);
+      ASSERT_TRUE(fine.ok()) << fine.message;
+      EXPECT_THAT(all_warnings(fine),
+                  ::testing::Not(HasSubstr("linearisation that does not hold")))
+          << model_info(id).name << " seed " << seed;
+    }
+  }
 }
 
 }  // namespace

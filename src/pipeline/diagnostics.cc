@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "camcalib/models/models.h"
+#include "pipeline/covariance.h"
 #include "pipeline/views.h"
 
 namespace camcalib::detail {
@@ -298,6 +301,122 @@ std::vector<std::string> coverage_warnings(const std::vector<View>& views,
   return out;
 }
 
+std::string linearity_warning(const std::vector<View>& views, const CalibrationResult& result,
+                              const Eigen::MatrixXd& basis) {
+  const Camera& camera = result.camera;
+  const int n = camera.num_params();
+  const int k = static_cast<int>(basis.cols());
+  if (k < 1 || basis.rows() != n || result.covariance.rows() != n ||
+      !(result.pixel_noise_px > 0.0)) {
+    return {};
+  }
+  // The correlation matrix of the estimated parameters and its largest eigenvector u: the
+  // 1-sigma step along it is dc = D^1/2 u sqrt(lambda) (dc^T C^-1 dc = 1).
+  std::vector<int> free;
+  for (int p = 0; p < n; ++p) {
+    if (result.estimated[static_cast<size_t>(p)] && result.covariance(p, p) > 0.0) free.push_back(p);
+  }
+  const int m = static_cast<int>(free.size());
+  if (m < 2) return {};
+  Eigen::MatrixXd R(m, m);
+  Eigen::VectorXd sd(m);
+  for (int a = 0; a < m; ++a) sd[a] = std::sqrt(result.covariance(free[a], free[a]));
+  for (int a = 0; a < m; ++a) {
+    for (int b = 0; b < m; ++b) R(a, b) = result.covariance(free[a], free[b]) / (sd[a] * sd[b]);
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(R);
+  if (eigen.info() != Eigen::Success || !(eigen.eigenvalues()[m - 1] > 0.0)) return {};
+  const Eigen::VectorXd u = eigen.eigenvectors().col(m - 1);
+  CameraParams step = CameraParams::Zero(n);
+  for (int a = 0; a < m; ++a) step[free[a]] = sd[a] * u[a] * std::sqrt(eigen.eigenvalues()[m - 1]);
+  // The views measured on, with their final poses and inlier flags.
+  std::vector<size_t> used;
+  for (size_t v = 0; v < result.views.size() && v < views.size(); ++v) {
+    if (result.views[v].used) used.push_back(v);
+  }
+  if (used.empty()) return {};
+  std::vector<UsableView> sample;
+  const size_t stride = std::max<size_t>(1, used.size() / kLinearityViews);
+  for (size_t i = 0; i < used.size() && sample.size() < kLinearityViews; i += stride) {
+    const size_t v = used[i];
+    UsableView u_view;
+    u_view.index = static_cast<int>(v);
+    u_view.T_cam_board = result.views[v].T_cam_board;
+    u_view.inlier.assign(views[v].board_points.size(), 1);
+    for (const int o : result.views[v].outlier_indices) {
+      if (o >= 0 && static_cast<size_t>(o) < u_view.inlier.size()) u_view.inlier[static_cast<size_t>(o)] = 0;
+    }
+    sample.push_back(std::move(u_view));
+  }
+  // The free directions the covariance moves in (without a coefficient held at its
+  // first-order null value: models/model.h).
+  std::vector<int> columns;
+  for (int c = 0; c < k; ++c) {
+    bool moves = true;
+    for (int p = 0; p < n; ++p) {
+      if (basis(p, c) != 0.0 && !(result.covariance(p, p) > 0.0)) moves = false;
+    }
+    if (moves) columns.push_back(c);
+  }
+  if (columns.empty()) return {};
+  Eigen::MatrixXd moving(n, static_cast<int>(columns.size()));
+  for (size_t c = 0; c < columns.size(); ++c) moving.col(static_cast<int>(c)) = basis.col(columns[c]);
+  const ModelParams at{camera.model(), camera.params()};
+  const ReducedSystem system = reduced_system(at, sample, views, moving, 1);
+  if (!system.ok) return {};
+  // The quadratic model on these views: ssr(+-t) = ssr0 +- t l + t^2 q, the poses following
+  // the camera linearly (dp = -H_pp^-1 H_pc dc, as in the Schur complement).
+  const Eigen::VectorXd step_free = moving.transpose() * step;
+  const double q = step_free.dot(system.S * step_free);
+  const double l = 2.0 * step_free.dot(system.b);
+  if (!(q > 0.0)) return {};
+  // At each side, the camera re-fitted (one Gauss-Newton step of the moved point's reduced
+  // system) with its coordinate along the step held: the profile of the cost along the
+  // step, which a curved valley leaves unchanged but a lopsided one does not. The sample's
+  // own gradient at the minimum (nonzero: only the full sum vanishes) is taken out.
+  const Eigen::VectorXd w = system.S * step_free;
+  double ratio[2] = {0.0, 0.0};
+  for (int side = 0; side < 2; ++side) {
+    const double t = side == 0 ? 1.0 : -1.0;
+    ModelParams moved{camera.model(), camera.params() + t * step};
+    const bool valid = visit_model(moved.model, [&](auto model) {
+      return decltype(model)::params_valid(moved.params.data());
+    });
+    ratio[side] = std::numeric_limits<double>::infinity();
+    if (!valid) continue;
+    std::vector<UsableView> moved_sample = sample;
+    for (size_t i = 0; i < sample.size(); ++i) {
+      const Vector6d dp = -system.H_pp[i].solve(system.H_pc[i] * (t * step));
+      moved_sample[i].T_cam_board = SE3::exp(dp) * sample[i].T_cam_board;
+    }
+    const ReducedSystem at_moved = reduced_system(moved, moved_sample, views, moving, 1);
+    if (!at_moved.ok) continue;
+    const Eigen::VectorXd g = at_moved.b - system.b;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(at_moved.S);
+    if (ldlt.info() != Eigen::Success) continue;
+    const Eigen::VectorXd S_inv_g = ldlt.solve(g), S_inv_w = ldlt.solve(w);
+    const double mu = w.dot(S_inv_g) / w.dot(S_inv_w);
+    const Eigen::VectorXd d = -(S_inv_g - mu * S_inv_w);
+    const double refit = -(2.0 * g.dot(d) + d.dot(at_moved.S * d));
+    const double rise = at_moved.ssr - system.ssr - t * l - std::max(0.0, refit);
+    if (std::isfinite(rise)) ratio[side] = rise / q;
+  }
+  const double low = std::min(ratio[0], ratio[1]), high = std::max(ratio[0], ratio[1]);
+  // pinhole-radtan, kb4 and eucm on bench/mc_study's cameras: 0.99 to 1.2.
+  if (low >= 1.0 / 1.5 && high <= 1.5) return {};
+  std::vector<std::string> names;
+  for (int a = 0; a < m; ++a) {
+    if (std::abs(u[a]) > 0.3 * u.cwiseAbs().maxCoeff()) names.push_back(camera.param_name(free[a]));
+  }
+  return "the standard deviations of " + join(names) +
+         " are a linearisation that does not hold here: one standard deviation along their "
+         "least determined combination changes the cost by " + fmt("%.2g", low) + " and " +
+         (std::isfinite(high) ? fmt("%.2g", high) : std::string("an unbounded amount")) +
+         " times what it predicts (a curved or lopsided valley of the cost), so their actual "
+         "uncertainty is not the one reported and can be much larger on one side; estimate "
+         "fewer coefficients for standard deviations that mean what they say";
+}
+
 void add_diagnostics(const std::vector<View>& views, const Eigen::MatrixXd& reduced_S,
                      const Eigen::MatrixXd& basis, CalibrationResult* result) {
   if (std::string line = outlier_warning(views, *result); !line.empty()) {
@@ -307,6 +426,9 @@ void add_diagnostics(const std::vector<View>& views, const Eigen::MatrixXd& redu
     result->warnings.push_back(std::move(line));
   }
   for (std::string& line : determination_warnings(*result, reduced_S, basis)) {
+    result->warnings.push_back(std::move(line));
+  }
+  if (std::string line = linearity_warning(views, *result, basis); !line.empty()) {
     result->warnings.push_back(std::move(line));
   }
   for (std::string& line : coverage_warnings(views, *result)) {

@@ -25,6 +25,15 @@ std::string folding_warning(const Camera& camera);
 std::vector<std::string> determination_warnings(const CalibrationResult& result,
                                                 const Eigen::MatrixXd& reduced_S,
                                                 const Eigen::MatrixXd& basis);
+/// Standard deviations the linearisation does not describe: the cost one standard
+/// deviation away along the least determined direction of the covariance (its correlation
+/// matrix's largest eigenvector), measured on at most kLinearityViews of the views,
+/// against what the quadratic model of the reduced system predicts (docs/method.md,
+/// "Warnings"). Empty when the two agree within a factor of 1.5 on both sides.
+std::string linearity_warning(const std::vector<View>& views, const CalibrationResult& result,
+                              const Eigen::MatrixXd& basis);
+/// The views linearity_warning measures on (spread over the used views).
+constexpr size_t kLinearityViews = 20;
 /// Coverage of the image by the corners, and of the tilts by the views.
 std::vector<std::string> coverage_warnings(const std::vector<View>& views,
                                            const CalibrationResult& result);
