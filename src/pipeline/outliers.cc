@@ -4,6 +4,9 @@
 #include <memory>
 #include <sstream>
 
+#include <Eigen/Eigenvalues>
+
+#include "camcalib/models/models.h"
 #include "pipeline/problem.h"
 
 namespace camcalib::detail {
@@ -38,6 +41,82 @@ void record(const ceres::Solver::Summary& summary, CalibrationResult* result) {
   result->solver_message = summary.message;
 }
 
+
+// A minimum on a coefficient's first-order null value (ds: xi = 0, models/model.h): there
+// d pixel / d coefficient is a combination of the other parameters' columns, J^T J is
+// singular, and Gauss-Newton or Levenberg-Marquardt approach the point only linearly (22
+// iterations after the loose solve on calib_bench's 3,000 ds views, whose minimum is
+// there; 119 from the true camera). When the loose solve ends within kNearNull of the
+// value, the fit with the coefficient held there (a regular problem) is tried. The gradient
+// along the coefficient is then 0 (the null property), and the point is the minimum when
+// the cost rises to second order along the null direction v of the full reduced system
+// (the poses following it): c(t) = c0 + a t^2 + ..., a from second differences at two
+// steps (Richardson). True with the camera and poses there and `*final_system` the full
+// system at it; false with everything as it was.
+constexpr double kNearNull = 0.01;
+
+bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptions& options,
+                          const Eigen::MatrixXd& basis, std::vector<UsableView>* usable,
+                          ModelParams* camera, std::optional<ReducedSystem>* final_system,
+                          int* iterations) {
+  const ModelInfo& info = model_info(camera->model);
+  const int c = info.first_order_null_coefficient;
+  if (c < 0 || std::abs(camera->params[c] - info.first_order_null_value) > kNearNull) {
+    return false;
+  }
+  std::vector<int> kept;
+  for (int col = 0; col < basis.cols(); ++col) {
+    if (basis(c, col) == 0.0) kept.push_back(col);
+  }
+  if (kept.size() == static_cast<size_t>(basis.cols())) return false;  // held already
+  Eigen::MatrixXd held(basis.rows(), static_cast<int>(kept.size()));
+  for (size_t col = 0; col < kept.size(); ++col) held.col(static_cast<int>(col)) = basis.col(kept[col]);
+  const ModelParams start_camera = *camera;
+  const std::vector<UsableView> start_usable = *usable;
+  const auto give_up = [&] {
+    *camera = start_camera;
+    *usable = start_usable;
+    return false;
+  };
+  camera->params[c] = info.first_order_null_value;
+  std::optional<ReducedSystem> held_system;
+  int held_iterations = 0;
+  if (!gauss_newton_polish(views, held, options.num_threads, options.function_tolerance,
+                           options.parameter_tolerance, options.max_iterations, usable, camera,
+                           &held_system, &held_iterations)) {
+    return give_up();
+  }
+  ReducedSystem full = reduced_system(*camera, *usable, views, basis, options.num_threads);
+  if (!full.ok) return give_up();
+  const int k = static_cast<int>(basis.cols());
+  Eigen::VectorXd scale(k);
+  for (int i = 0; i < k; ++i) scale[i] = full.S(i, i) > 0.0 ? 1.0 / std::sqrt(full.S(i, i)) : 0.0;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scale.asDiagonal() * full.S *
+                                                              scale.asDiagonal());
+  if (eigen.info() != Eigen::Success) return give_up();
+  const CameraParams v_unit = basis * scale.cwiseProduct(eigen.eigenvectors().col(0));
+  if (!(std::abs(v_unit[c]) > 0.0)) return give_up();
+  const auto ssr_along = [&](double h) {  // h: the coefficient's change
+    const CameraParams step = (h / v_unit[c]) * v_unit;
+    ModelParams moved{camera->model, camera->params + step};
+    double ssr = 0.0;
+    for (size_t v = 0; v < usable->size(); ++v) {
+      UsableView u = (*usable)[v];
+      u.T_cam_board = SE3::exp(Vector6d(-full.H_pp[v].solve(full.H_pc[v] * step))) * u.T_cam_board;
+      ssr += view_ssr(moved, u, views[u.index]);
+    }
+    return ssr;
+  };
+  constexpr double h = 1e-3;
+  const double d1 = (ssr_along(h) + ssr_along(-h) - 2.0 * full.ssr) / (h * h);
+  const double d2 = (ssr_along(2 * h) + ssr_along(-2 * h) - 2.0 * full.ssr) / (4 * h * h);
+  const double curvature = (4.0 * d1 - d2) / 3.0;
+  if (!(curvature > 0.0)) return give_up();
+  *final_system = std::move(full);
+  *iterations = held_iterations;
+  return true;
+}
+
 }  // namespace
 
 RefinementOutcome refine_with_outliers(const std::vector<View>& views,
@@ -58,9 +137,11 @@ RefinementOutcome refine_with_outliers(const std::vector<View>& views,
     int polish_iterations = 0;
     const bool polished =
         result->converged &&
-        gauss_newton_polish(views, basis, options.num_threads, options.function_tolerance,
-                            options.parameter_tolerance, options.max_iterations, usable, camera,
-                            &outcome.final_system, &polish_iterations);
+        (settle_on_null_value(views, options, basis, usable, camera, &outcome.final_system,
+                              &polish_iterations) ||
+         gauss_newton_polish(views, basis, options.num_threads, options.function_tolerance,
+                             options.parameter_tolerance, options.max_iterations, usable, camera,
+                             &outcome.final_system, &polish_iterations));
     if (polished) {
       result->iterations = loose_iterations + polish_iterations;
     } else {
@@ -168,9 +249,11 @@ RefinementOutcome refine_with_outliers(const std::vector<View>& views,
     int polish_iterations = 0;
     const bool polished =
         !weights_are_huber && result->converged && dropped == 0 &&
-        gauss_newton_polish(views, basis, options.num_threads, options.function_tolerance,
-                            options.parameter_tolerance, options.max_iterations, usable, camera,
-                            &outcome.final_system, &polish_iterations);
+        (settle_on_null_value(views, options, basis, usable, camera, &outcome.final_system,
+                              &polish_iterations) ||
+         gauss_newton_polish(views, basis, options.num_threads, options.function_tolerance,
+                             options.parameter_tolerance, options.max_iterations, usable, camera,
+                             &outcome.final_system, &polish_iterations));
     if (polished) {
       result->iterations += polish_iterations;
       result->converged = true;
