@@ -113,5 +113,27 @@ TEST(InitialiseTest, DoubleSphereMinimumOnXiZeroIsReportedWithAWarning) {
   }
 }
 
+// ds set 59 from the true camera: the loose solve ends within 0.01 of xi = 0, where the
+// minimum is; the refinement settles there (the fit with xi held, kept because the cost
+// rises to second order along the null direction: src/pipeline/outliers.cc) instead of
+// crawling towards it, so xi is 0 exactly and the cost is that of the fit with xi held.
+TEST(InitialiseTest, DoubleSphereSettlesOnXiZeroExactly) {
+  const testing::InitSet set = testing::make_init_set(CameraModel::kDoubleSphere, 59, 100);
+  CalibrationOptions options;
+  options.model = CameraModel::kDoubleSphere;
+  options.image_width = 1280;
+  options.image_height = 960;
+  options.initial_guess = set.truth;
+  const CalibrationResult r = calibrate(set.views, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_EQ(r.camera.params()[DoubleSphereModel::kXi], 0.0);
+  options.coefficients = std::vector<std::string>{"alpha"};
+  CameraParams start = r.camera.params();
+  options.initial_guess = Camera(CameraModel::kDoubleSphere, start, 1280, 960);
+  const CalibrationResult held = calibrate(set.views, options);
+  ASSERT_TRUE(held.ok()) << held.message;
+  EXPECT_NEAR(held.rms_px, r.rms_px, 1e-12 * r.rms_px);
+}
+
 }  // namespace
 }  // namespace camcalib
