@@ -354,5 +354,32 @@ TEST(Report, WorstViewShowsTheBoardRegionEnlarged) {
   EXPECT_GT(last - first, 3.5 * (x1 - x0));
 }
 
+// A kb4 camera of 115 degrees to the image corners, beyond 90 degrees of which no pinhole
+// pixel exists (the corners grey, as calib_app --report drew for calib_bench's kb4 scene):
+// the grey corners' outline is no iso-line, so the labels of the small contour levels sit
+// on their circles about the principal point, not in the top-right grey corner beside the
+// colour bar's top tick (where they read as the bar's labels).
+TEST(Report, DistortionContourLabelsAvoidTheInvalidCorners) {
+  CameraParams p = CameraParams::Zero(9);
+  p << 400.0, 400.0, 640.5, 478.2, 0.0, 0.01, -0.004, 0.001, -0.0002;
+  const Camera camera(CameraModel::kKb4, p, 1280, 960);
+  const cv::Size size(1280, 960);
+  PictureText text;
+  const cv::Mat picture = draw_distortion(camera, size, {}, &text);
+  ASSERT_FALSE(picture.empty());
+  const double s = std::min(1.0, 900.0 / 1280.0);  // report.cc's frame_scale
+  const cv::Point2d principal(20 + (640.5 + 0.5) * s, 66 + (478.2 + 0.5) * s);
+  int small_levels = 0;
+  for (const ReportLabel& label : text.labels) {
+    if (label.text != "0.5" && label.text != "1" && label.text != "2") continue;
+    if (label.box.x > 20 + 1280 * s) continue;  // a tick of the colour bar, right of the frame
+    ++small_levels;
+    const cv::Point2d centre(label.box.x + 0.5 * label.box.width, label.box.y + 0.5 * label.box.height);
+    // Those iso-lines are within about 150 px of the principal point at this scale.
+    EXPECT_LT(cv::norm(centre - principal), 200.0) << label.text << " at " << centre;
+  }
+  EXPECT_GE(small_levels, 1);
+}
+
 }  // namespace
 }  // namespace camcalib

@@ -654,7 +654,12 @@ cv::Mat draw_distortion(const Camera& camera, cv::Size image_size, const std::ve
   std::vector<double> drawn;
   for (const double level : kLevels) {
     if (level >= max_d) break;
-    cv::Mat above = (d >= level) & valid;
+    // Pixels outside the valid region (1e6) count as above every level: the outline of
+    // the grey region is no iso-line (with `& valid` it was one for every level, and the
+    // labels of the small levels went to a grey image corner, beside the colour bar's
+    // top, where they read as its ticks: kb4, ds and eucm, whose valid region ends
+    // inside the image corners).
+    cv::Mat above = d >= level;
     std::vector<std::vector<cv::Point>> contours;
     cv::findContours(above, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
     // The region's outline runs along the frame where the region meets it; only the
