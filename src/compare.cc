@@ -9,12 +9,12 @@
 namespace camcalib {
 namespace {
 
-// mrcal's implied_Rt10__from_unprojections residual: th^2 ~ 2 (1 - cos th) between the
-// transformed ray of A and B's ray (a fourth power of the angle in the sum of squares,
-// under a Huber loss at (5 degrees)^2).
+// mrcal's implied_Rt10__from_unprojections residual: w th^2 ~ w 2 (1 - cos th) between
+// the transformed ray of A and B's ray (a fourth power of the angle in the sum of squares,
+// under a Huber loss at (5 degrees)^2), w the pixel's weight (1 without uncertainties).
 struct RayResidual {
-  RayResidual(const Eigen::Vector3d& p_a, const Eigen::Vector3d& v_b, bool at_infinity)
-      : p_a(p_a), v_b(v_b), at_infinity(at_infinity) {}
+  RayResidual(const Eigen::Vector3d& p_a, const Eigen::Vector3d& v_b, bool at_infinity, double weight)
+      : p_a(p_a), v_b(v_b), at_infinity(at_infinity), weight(weight) {}
   template <typename T>
   bool operator()(const T* rt, T* residual) const {
     const T p[3] = {T(p_a.x()), T(p_a.y()), T(p_a.z())};
@@ -25,11 +25,12 @@ struct RayResidual {
     }
     const T inner = q[0] * v_b.x() + q[1] * v_b.y() + q[2] * v_b.z();
     const T norm = ceres::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
-    residual[0] = T(2.0) * (T(1.0) - inner / norm);
+    residual[0] = T(2.0 * weight) * (T(1.0) - inner / norm);
     return true;
   }
   Eigen::Vector3d p_a, v_b;
   bool at_infinity;
+  double weight;
 };
 
 double quantile(std::vector<double> values, double q) {
@@ -61,11 +62,16 @@ CameraDifference compare_cameras(const Camera& a, const Camera& b, const Compare
     return out;
   }
   const bool at_infinity = std::isinf(options.distance);
+  out.weighted = options.uncertainty_a && options.uncertainty_b;
   out.columns = options.grid_columns;
   out.rows = std::max(2, static_cast<int>(std::lround(static_cast<double>(height) / width * out.columns)));
   const Eigen::Vector2d centre(0.5 * (width - 1), 0.5 * (height - 1));
+  // mrcal's defaults: with uncertainties the whole imager (max(W, H) * 100), else a
+  // sixth of the smaller side.
   const double focus = options.focus_radius_px > 0.0 ? options.focus_radius_px
+                       : out.weighted                ? std::max(width, height) * 100.0
                                                      : std::min(width, height) / 6.0;
+  out.focus_radius_px = focus;
   const auto pixel_of = [&](int i, int j) {
     return Eigen::Vector2d(j * (width - 1.0) / (out.columns - 1), i * (height - 1.0) / (out.rows - 1));
   };
@@ -83,14 +89,24 @@ CameraDifference compare_cameras(const Camera& a, const Camera& b, const Compare
       valid[k] = 1;
       p_a[k] = at_infinity ? v_a : Eigen::Vector3d(options.distance * v_a);
       if ((q - centre).norm() >= focus || !b.unproject(q, &v_b)) continue;
+      double weight = 1.0;
+      if (out.weighted) {
+        // mrcal: w = (1 / (sigma_A sigma_B))^2; an unknown (inf, nan) weight is 0, which
+        // leaves the pixel out.
+        const double sigma_a = options.uncertainty_a(q), sigma_b = options.uncertainty_b(q);
+        weight = 1.0 / (sigma_a * sigma_b * sigma_a * sigma_b);
+        if (!(sigma_a > 0.0) || !(sigma_b > 0.0) || !std::isfinite(weight)) continue;
+      }
       problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RayResidual, 1, 6>(new RayResidual(p_a[k], v_b, at_infinity)),
+          new ceres::AutoDiffCostFunction<RayResidual, 1, 6>(new RayResidual(p_a[k], v_b, at_infinity, weight)),
           new ceres::HuberLoss(std::pow(5.0 * M_PI / 180.0, 2)), rt);
       ++out.fitted_points;
     }
   }
   if (out.fitted_points < 3) {
-    out.problem = "fewer than 3 grid pixels in the focus region unproject through both cameras";
+    out.problem = out.weighted
+                      ? "fewer than 3 grid pixels unproject through both cameras with a known uncertainty"
+                      : "fewer than 3 grid pixels in the focus region unproject through both cameras";
     return out;
   }
   if (at_infinity) {
@@ -136,6 +152,55 @@ CameraDifference compare_cameras(const Camera& a, const Camera& b, const Compare
   out.max_px = *std::max_element(values.begin(), values.end());
   out.ok = true;
   return out;
+}
+
+CameraDifference compare_calibrations(const CalibrationResult& a, const CalibrationResult& b,
+                                      CompareOptions options) {
+  options.uncertainty_a = nullptr;
+  options.uncertainty_b = nullptr;
+  const double distance = options.distance;
+  // Known when the pixel noise is estimated and the covariance is there (probed at the
+  // image centre, which every model unprojects).
+  const auto known = [&](const CalibrationResult& r) {
+    const Eigen::Vector2d centre(0.5 * (r.camera.image_width() - 1), 0.5 * (r.camera.image_height() - 1));
+    return projection_uncertainty(r, centre, distance).ok;
+  };
+  if (known(a) && known(b)) {
+    const auto sigma = [distance](const CalibrationResult& r) {
+      return [&r, distance](const Eigen::Vector2d& q) {
+        const ProjectionUncertainty u = projection_uncertainty(r, q, distance);
+        return u.ok ? u.worst_sigma_px : -1.0;
+      };
+    };
+    options.uncertainty_a = sigma(a);
+    options.uncertainty_b = sigma(b);
+  }
+  return compare_cameras(a.camera, b.camera, options);
+}
+
+double uncertainty_at(const UncertaintyGrid& grid, const Eigen::Vector2d& pixel) {
+  if (grid.columns < 1 || grid.rows < 1 || grid.step_px < 1 || !pixel.allFinite() ||
+      grid.values_px.size() != static_cast<size_t>(grid.columns) * static_cast<size_t>(grid.rows)) {
+    return -1.0;
+  }
+  // Grid coordinates, clamped to the grid (the last column or row may end short of the
+  // image's edge).
+  const double x = std::clamp(pixel.x() / grid.step_px, 0.0, grid.columns - 1.0);
+  const double y = std::clamp(pixel.y() / grid.step_px, 0.0, grid.rows - 1.0);
+  const int j0 = std::min(static_cast<int>(std::floor(x)), std::max(0, grid.columns - 2));
+  const int i0 = std::min(static_cast<int>(std::floor(y)), std::max(0, grid.rows - 2));
+  const int j1 = std::min(j0 + 1, grid.columns - 1), i1 = std::min(i0 + 1, grid.rows - 1);
+  const double fx = x - j0, fy = y - i0;
+  const int is[4] = {i0, i0, i1, i1}, js[4] = {j0, j1, j0, j1};
+  const double weights[4] = {(1.0 - fy) * (1.0 - fx), (1.0 - fy) * fx, fy * (1.0 - fx), fy * fx};
+  double sum = 0.0;
+  for (int n = 0; n < 4; ++n) {
+    if (weights[n] == 0.0) continue;  // on a node or an edge: that neighbour does not count
+    const double v = grid.values_px[static_cast<size_t>(is[n] * grid.columns + js[n])];
+    if (!(v > 0.0) || !std::isfinite(v)) return -1.0;
+    sum += weights[n] * v;
+  }
+  return sum;
 }
 
 }  // namespace camcalib

@@ -5,11 +5,8 @@
 #
 #   mrcal_uncertainty.py IN.json OUT.json
 #
-# IN: {"lensmodel": "LENSMODEL_OPENCV5", "intrinsics": [fx, fy, cx, cy, k1, k2, p1, p2, k3],
-#      "image_size": [w, h], "spacing": s, "board_width": cols, "board_height": rows,
-#      "frames_rt": [[rx, ry, rz, tx, ty, tz], ...]  (T_cam_board: rotation vector + t),
-#      "observations": [[[u, v], ...rows * cols, row-major], ...one per frame],
-#      "sigma": px, "queries": [{"pixel": [u, v], "distance": d or null}, ...]}
+# IN: the problem (mrcal_problem.py) with
+#      "queries": [{"pixel": [u, v], "distance": d or null}, ...]
 # OUT: {"rms_px": ..., "covariances": [[c00, c01, c10, c11], ...]}
 import json
 import sys
@@ -17,40 +14,13 @@ import sys
 import numpy as np
 import mrcal
 
+import mrcal_problem
+
 
 def main():
     with open(sys.argv[1]) as f:
         spec = json.load(f)
-    rows, cols = spec["board_height"], spec["board_width"]
-    frames = np.array(spec["frames_rt"], dtype=float)
-    observations = np.ones((len(frames), rows, cols, 3), dtype=float)  # weight 1
-    observations[..., :2] = np.array(spec["observations"], dtype=float).reshape(
-        len(frames), rows, cols, 2)
-    optimization_inputs = dict(
-        lensmodel=spec["lensmodel"],
-        intrinsics=np.array([spec["intrinsics"]], dtype=float),
-        extrinsics_rt_fromref=np.zeros((0, 6), dtype=float),
-        frames_rt_toref=frames,
-        points=None,
-        observations_board=observations,
-        indices_frame_camintrinsics_camextrinsics=np.array(
-            [[i, 0, -1] for i in range(len(frames))], dtype=np.int32),
-        observations_point=None,
-        indices_point_camintrinsics_camextrinsics=None,
-        calobject_warp=None,
-        imagersizes=np.array([spec["image_size"]], dtype=np.int32),
-        calibration_object_spacing=float(spec["spacing"]),
-        verbose=False,
-        do_optimize_intrinsics_core=True,
-        do_optimize_intrinsics_distortions=True,
-        do_optimize_extrinsics=True,
-        do_optimize_frames=True,
-        do_optimize_calobject_warp=False,
-        do_apply_regularization=False,
-        do_apply_outlier_rejection=False,
-    )
-    _, x, _, _ = mrcal.optimizer_callback(**optimization_inputs)
-    model = mrcal.cameramodel(optimization_inputs=optimization_inputs, icam_intrinsics=0)
+    model, x = mrcal_problem.cameramodel(spec)
     covariances = []
     for query in spec["queries"]:
         q = np.array(query["pixel"], dtype=float)
