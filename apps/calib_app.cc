@@ -1467,6 +1467,7 @@ int run_compare(int argc, char** argv) {
     return kExitUsage;
   }
   std::vector<Camera> cameras;
+  std::vector<std::optional<UncertaintyGrid>> grids;  // each file's "projection_uncertainty"
   for (const std::string& file : files) {
     const CalibrationFile read = read_calibration(file);
     if (!read.ok()) {
@@ -1478,17 +1479,44 @@ int run_compare(int argc, char** argv) {
       return kExitInput;
     }
     cameras.push_back(read.camera);
+    grids.push_back(read.projection_uncertainty);
   }
-  CompareOptions compare;
-  compare.distance = distance;
-  compare.grid_columns = grid;
+  // The fit is weighted by the two uncertainties when both files carry the grid at the
+  // distance compared at (interpolated to the compare grid), else over the central region;
+  // `fits[i]` says which, and why not.
+  const auto grid_distance = [](double d) {
+    return std::isinf(d) ? std::string("infinity") : format("distance %g", d);
+  };
+  std::vector<std::string> fits;
   std::vector<CameraDifference> differences;
   for (std::size_t i = 1; i < cameras.size(); ++i) {
+    CompareOptions compare;
+    compare.distance = distance;
+    compare.grid_columns = grid;
+    std::string why_not;
+    for (const std::size_t f : {std::size_t{0}, i}) {
+      if (!why_not.empty()) break;
+      if (!grids[f]) {
+        why_not = files[f] + " has no projection uncertainty";
+      } else if (!(grids[f]->distance == distance)) {  // both infinite, or equal
+        why_not = files[f] + "'s projection uncertainty is at " + grid_distance(grids[f]->distance) +
+                  ", not at " + grid_distance(distance);
+      }
+    }
+    if (why_not.empty()) {
+      const UncertaintyGrid& grid_a = *grids[0];
+      const UncertaintyGrid& grid_b = *grids[i];
+      compare.uncertainty_a = [&grid_a](const Eigen::Vector2d& q) { return uncertainty_at(grid_a, q); };
+      compare.uncertainty_b = [&grid_b](const Eigen::Vector2d& q) { return uncertainty_at(grid_b, q); };
+    }
     CameraDifference d = compare_cameras(cameras[0], cameras[i], compare);
     if (!d.ok) {
       print_error(files[0] + " and " + files[i] + " cannot be compared: " + d.problem);
       return kExitCalibration;
     }
+    fits.push_back(d.weighted ? std::string("fit weighted by both projection uncertainties")
+                              : "fit within " + format("%.0f", d.focus_radius_px) +
+                                    " px of the centre (" + why_not + ")");
     differences.push_back(std::move(d));
   }
   if (!report_dir.empty()) {
@@ -1516,14 +1544,13 @@ int run_compare(int argc, char** argv) {
   std::cout << "Projection difference from " << files[0] << " ("
             << (std::isinf(distance) ? std::string("at infinity, rotation fitted")
                                      : format("at distance %g, transform fitted", distance))
-            << " within " << format("%.0f", std::min(cameras[0].image_width(), cameras[0].image_height()) / 6.0)
-            << " px of the centre):\n";
+            << "):\n";
   for (std::size_t i = 0; i < differences.size(); ++i) {
     const CameraDifference& d = differences[i];
     std::cout << "  " << files[i + 1] << ": median " << format("%.3g", d.median_px) << " px, 95% "
               << format("%.3g", d.p95_px) << " px, max " << format("%.3g", d.max_px)
               << " px; rotation " << format("%.3g", Eigen::AngleAxisd(d.R_b_a).angle() * 180.0 / M_PI)
-              << " deg\n";
+              << " deg; " << fits[i] << "\n";
   }
   if (!output.empty()) std::cout << "Wrote " << output << "\n";
   if (!report_dir.empty()) std::cout << "Wrote the maps into " << report_dir << "\n";

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
@@ -71,7 +72,9 @@ CameraDifference compare_cameras(const Camera& a, const Camera& b, const Compare
   const double focus = options.focus_radius_px > 0.0 ? options.focus_radius_px
                        : out.weighted                ? std::max(width, height) * 100.0
                                                      : std::min(width, height) / 6.0;
-  out.focus_radius_px = focus;
+  out.focus_radius_px = out.weighted && options.focus_radius_px <= 0.0
+                            ? std::numeric_limits<double>::infinity()
+                            : focus;
   const auto pixel_of = [&](int i, int j) {
     return Eigen::Vector2d(j * (width - 1.0) / (out.columns - 1), i * (height - 1.0) / (out.rows - 1));
   };

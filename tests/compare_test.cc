@@ -303,6 +303,43 @@ TEST(CompareCameras, HalvesOfOneDataSetDifferLittleAnotherCameraMuch) {
   EXPECT_GT(different.median_px, 10.0 * halves.median_px);
 }
 
+// calib_app compare weights with the grids the files carry (projection_uncertainty_grid(),
+// 40 columns), interpolated to the compare grid: on the halves of data/left the
+// differences are those of the exact weights (projection_uncertainty() at every compare
+// pixel, compare_calibrations()) to a small fraction of the differences themselves.
+TEST(CompareCameras, InterpolatedGridWeightsAgreeWithExactWeights) {
+  const CornerDirResult dir = read_corner_dir(CAMCALIB_SOURCE_DIR "/data/left", 25.0);
+  ASSERT_TRUE(dir.ok());
+  std::vector<View> odd, even;
+  for (size_t i = 0; i < dir.views.size(); ++i) (i % 2 ? odd : even).push_back(dir.views[i]);
+  CalibrationOptions options;
+  options.image_width = 640;
+  options.image_height = 480;
+  options.coefficients = std::vector<std::string>{"k1", "k2", "p1", "p2"};
+  const CalibrationResult a = calibrate(odd, options);
+  const CalibrationResult b = calibrate(even, options);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const CameraDifference exact = compare_calibrations(a, b);
+  ASSERT_TRUE(exact.ok && exact.weighted) << exact.problem;
+  const UncertaintyGrid grid_a = projection_uncertainty_grid(a), grid_b = projection_uncertainty_grid(b);
+  CompareOptions interpolated;
+  interpolated.uncertainty_a = [&](const Eigen::Vector2d& q) { return uncertainty_at(grid_a, q); };
+  interpolated.uncertainty_b = [&](const Eigen::Vector2d& q) { return uncertainty_at(grid_b, q); };
+  const CameraDifference from_grids = compare_cameras(a.camera, b.camera, interpolated);
+  ASSERT_TRUE(from_grids.ok && from_grids.weighted) << from_grids.problem;
+  double worst = 0.0;
+  for (size_t k = 0; k < exact.difference_px.size(); ++k) {
+    worst = std::max(worst, std::abs(exact.difference_px[k] - from_grids.difference_px[k]));
+  }
+  const CameraDifference central = compare_cameras(a.camera, b.camera);
+  ASSERT_TRUE(central.ok);
+  std::printf("halves of data/left: median %.4f px weighted exactly, %.4f px with the grids "
+              "(largest difference %.2g px), %.4f px over the central region\n",
+              exact.median_px, from_grids.median_px, worst, central.median_px);
+  EXPECT_LT(std::abs(exact.median_px - from_grids.median_px), 0.02 * exact.median_px);
+  EXPECT_LT(worst, 0.05 * exact.max_px);
+}
+
 TEST(CompareCameras, FailuresSayWhy) {
   Camera a = testing::default_synthetic_camera();
   Camera b = a;

@@ -63,8 +63,8 @@ struct CameraDifference {
   int fitted_points = 0;  ///< Grid pixels in the focus region used by the fit (weight > 0).
   /// The fit was weighted by the two uncertainties (else: unweighted, central region).
   bool weighted = false;
-  /// Radius about the image centre of the grid pixels the fit used (px); the whole image
-  /// when weighted without an explicit radius (then max(width, height) * 100, as mrcal).
+  /// Radius about the image centre of the grid pixels the fit used (px); infinity for the
+  /// whole image (weighted without an explicit radius; mrcal's max(width, height) * 100).
   double focus_radius_px = 0.0;
 };
 

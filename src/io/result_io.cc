@@ -738,6 +738,59 @@ std::string camera_problem(CameraModel model, const CameraParams& params, int wi
 }
 
 // camcalib JSON; errors name the key and set `*line` to its line (0: the file as a whole).
+// "projection_uncertainty" of camcalib JSON (docs/formats.md): null or absent is no grid;
+// otherwise {distance (null: infinity, else > 0), step_px >= 1, columns >= 1, rows >= 1,
+// values_px: columns x rows numbers or nulls}.
+bool uncertainty_grid_from_json(const nlohmann::json& j, const std::string& text,
+                                std::optional<UncertaintyGrid>* grid, std::string* error, int* line) {
+  const auto found = j.find("projection_uncertainty");
+  if (found == j.end() || found->is_null()) return true;
+  const auto fail = [&](const std::vector<std::string>& at, const std::string& message) {
+    *error = "\"projection_uncertainty\": " + message;
+    *line = json_key_line(text, at);
+    return false;
+  };
+  const nlohmann::json& u = *found;
+  if (!u.is_object()) return fail({"projection_uncertainty"}, "is not an object or null");
+  UncertaintyGrid out;
+  const auto distance = u.find("distance");
+  if (distance == u.end()) return fail({"projection_uncertainty"}, "missing \"distance\"");
+  if (!distance->is_null()) {
+    if (!distance->is_number() || !(distance->get<double>() > 0.0) ||
+        !std::isfinite(distance->get<double>())) {
+      return fail({"projection_uncertainty", "distance"}, "\"distance\" is not a positive number or null");
+    }
+    out.distance = distance->get<double>();
+  }
+  for (const auto& [key, field] : {std::pair<const char*, int*>{"step_px", &out.step_px},
+                                   {"columns", &out.columns}, {"rows", &out.rows}}) {
+    const auto value = u.find(key);
+    if (value == u.end() || !value->is_number_integer() || value->get<long long>() < 1 ||
+        value->get<long long>() > 100000) {
+      return fail({"projection_uncertainty", key}, std::string("\"") + key + "\" is not a whole number from 1 to 100000");
+    }
+    *field = value->get<int>();
+  }
+  const auto values = u.find("values_px");
+  const size_t count = static_cast<size_t>(out.columns) * static_cast<size_t>(out.rows);
+  if (values == u.end() || !values->is_array() || values->size() != count) {
+    return fail({"projection_uncertainty", "values_px"},
+                "\"values_px\" is not an array of columns x rows = " + std::to_string(count) + " values");
+  }
+  out.values_px.reserve(count);
+  for (const auto& v : *values) {
+    if (v.is_null()) {
+      out.values_px.push_back(-1.0);
+    } else if (v.is_number() && v.get<double>() >= 0.0 && std::isfinite(v.get<double>())) {
+      out.values_px.push_back(v.get<double>());
+    } else {
+      return fail({"projection_uncertainty", "values_px"}, "\"values_px\" holds a value that is not a number >= 0 or null");
+    }
+  }
+  *grid = std::move(out);
+  return true;
+}
+
 bool camera_from_json(const nlohmann::json& j, const std::string& text, Camera* camera,
                       std::string* error, int* line) {
   const auto fail = [&](const std::vector<std::string>& at, std::string message) {
@@ -1248,6 +1301,11 @@ IoStatus write_comparison_json(const std::string& path, const std::vector<std::s
     c["rotation_rvec"] = json_vector3(Eigen::AngleAxisd(d.R_b_a).angle() *
                                       Eigen::AngleAxisd(d.R_b_a).axis());
     c["translation"] = json_vector3(d.t_b_a);
+    // What the fit used: "uncertainties" (weighted by both files' projection uncertainty,
+    // focus_radius_px null: the whole image) or "central" (the pixels within
+    // focus_radius_px of the centre, unweighted).
+    c["fit"] = d.weighted ? "uncertainties" : "central";
+    c["focus_radius_px"] = json_number_or_null(d.focus_radius_px);
     c["fitted_points"] = d.fitted_points;
     c["columns"] = d.columns;
     c["rows"] = d.rows;
@@ -1316,6 +1374,9 @@ CalibrationFile read_calibration(const std::string& path) {
       out.format = ResultFormat::kJson;
       int line = 0;
       if (!camera_from_json(j, text, &out.camera, &error, &line)) return fail(line, error);
+      if (!uncertainty_grid_from_json(j, text, &out.projection_uncertainty, &error, &line)) {
+        return fail(line, error);
+      }
       return out;
     }
   }

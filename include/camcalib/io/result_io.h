@@ -25,6 +25,7 @@
 
 #include "camcalib/calibrate.h"
 #include "camcalib/compare.h"
+#include "camcalib/uncertainty.h"
 #include "camcalib/model_selection.h"
 #include "camcalib/camera.h"
 #include "camcalib/io/io_error.h"
@@ -128,6 +129,9 @@ IoStatus format_pinhole_camera(ResultFormat format, const Intrinsics& intrinsics
 struct CalibrationFile {
   Camera camera;                   ///< Image size 0 x 0 when the file has none.
   ResultFormat format = ResultFormat::kJson;
+  /// camcalib JSON's "projection_uncertainty" grid (distance, step_px, columns, rows,
+  /// values_px; null values read as -1), when the file has one (not null).
+  std::optional<UncertaintyGrid> projection_uncertainty;
   std::optional<IoError> error;
 
   bool ok() const { return !error.has_value(); }
@@ -138,12 +142,14 @@ struct CalibrationFile {
 /// OpenCV and ROS files: `distortion_model` (a camcalib model name, or a ROS one) decides
 /// the model; without it the distortion vector is OpenCV's standard one (4, 5, 8, 12 or
 /// 14 values: pinhole-radtan, or opencv8 when k4..k6 are not all zero; thin-prism and
-/// tilt coefficients must be zero). Errors name the key, with its line for JSON.
+/// tilt coefficients must be zero). Errors name the key, with its line for JSON; a
+/// "projection_uncertainty" that is present but malformed is an error too.
 CalibrationFile read_calibration(const std::string& path);
 
 /// The JSON of `calib_app compare` (docs/formats.md): the reference file, the distance
 /// (null: infinity) and one entry per other file with "median_px", "p95_px", "max_px", the
-/// fitted "rotation_rvec" (A to B, radians) and "translation", and the grid of differences;
+/// fitted "rotation_rvec" (A to B, radians) and "translation", what the fit used ("fit":
+/// "uncertainties" or "central", "focus_radius_px": null for the whole image), and the grid of differences;
 /// the first comparison's median_px, p95_px and max_px also at the top level. Written
 /// atomically.
 IoStatus write_comparison_json(const std::string& path, const std::vector<std::string>& files,
