@@ -4,11 +4,14 @@
 #include "pipeline/diagnostics.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <string>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "support/data_left.h"
 #include "support/synthetic.h"
 
 namespace camcalib {
@@ -16,6 +19,7 @@ namespace {
 
 using ::testing::AllOf;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using testing::make_scene;
 using testing::SyntheticOptions;
 
@@ -157,6 +161,92 @@ TEST(Diagnostics, FewViewsAndNoTiltAreSaid) {
   ASSERT_TRUE(result.ok()) << result.message;
   EXPECT_THAT(all_warnings(result), AllOf(HasSubstr("only 4 views were used"),
                                           HasSubstr("no board is tilted more than")));
+}
+
+// A parameter at the end of its model's valid range (ModelInfo::param_ranges) is said, by
+// name and bound, whatever the model; not when it is inside, or not estimated.
+TEST(Diagnostics, ParameterAtTheBoundOfItsRangeIsSaid) {
+  for (const ModelInfo& info : all_models()) {
+    for (const ParamRange& range : info.param_ranges) {
+      CameraParams params = CameraParams::Zero(info.num_params);
+      params[kFx] = params[kFy] = 500.0;
+      params[kCx] = 639.5;
+      params[kCy] = 479.5;
+      // Every other ranged parameter in the middle of its range.
+      const auto inside = [](const ParamRange& r) {
+        return std::isfinite(r.upper) ? 0.5 * (r.lower + r.upper) : r.lower + 1.0;
+      };
+      for (const ParamRange& other : info.param_ranges) params[other.index] = inside(other);
+      CalibrationResult result;
+      result.camera = Camera(info.id, params, 1280, 960);
+      result.estimated.fill(true);
+      EXPECT_TRUE(detail::bound_warnings(result).empty()) << info.name;
+      for (const double end : {range.lower, range.upper}) {
+        if (!std::isfinite(end)) continue;
+        // At the end, and a ten-thousandth of the range inside it.
+        const double width = std::isfinite(range.upper) && std::isfinite(range.lower)
+                                 ? range.upper - range.lower : 1.0;
+        for (const double value : {end, end + (end == range.lower ? 1e-4 : -1e-4) * width}) {
+          result.camera.set_param(range.index, value);
+          const std::vector<std::string> lines = detail::bound_warnings(result);
+          ASSERT_EQ(lines.size(), 1u) << info.name << " " << info.param_names[range.index];
+          EXPECT_THAT(lines[0], AllOf(HasSubstr(info.param_names[range.index] + " = "),
+                                      HasSubstr(end == range.lower ? "lower bound" : "upper bound"),
+                                      HasSubstr("try another lens model")));
+          EXPECT_THAT(lines[0], Not(HasSubstr("(" + info.name)));  // the others, not itself
+        }
+        // Not estimated (held by the user): nothing to say.
+        result.estimated[static_cast<size_t>(range.index)] = false;
+        EXPECT_TRUE(detail::bound_warnings(result).empty());
+        result.estimated[static_cast<size_t>(range.index)] = true;
+        result.camera.set_param(range.index, inside(range));
+      }
+    }
+  }
+  // eucm's alpha at 1, exactly the line a user reads.
+  const ModelInfo& eucm = model_info(CameraModel::kEucm);
+  ASSERT_FALSE(eucm.param_ranges.empty());
+  CameraParams params = CameraParams::Zero(eucm.num_params);
+  params << 500.0, 500.0, 639.5, 479.5, 0.0, 1.0, 1.2;
+  CalibrationResult result;
+  result.camera = Camera(CameraModel::kEucm, params, 1280, 960);
+  result.estimated.fill(true);
+  const std::vector<std::string> lines = detail::bound_warnings(result);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_THAT(lines[0], HasSubstr("the eucm model's alpha = 1 is at the upper bound 1 of its valid range [0, 1]"));
+}
+
+// With a parameter at its bound, rejection in a few views is put down to the model.
+TEST(Diagnostics, OutliersWithTheModelAtItsBoundDoNotBlameTheDetections) {
+  auto scene = make_scene(testing::default_synthetic_camera(), good_board());
+  for (const int v : {4, 11}) {
+    for (size_t i = 0; i < scene.views[v].image_points.size(); i += 3) {
+      scene.views[v].image_points[i] += Eigen::Vector2d(6.0, -4.0);
+    }
+  }
+  const CalibrationResult result = calibrate(scene.views, sized_options());
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_THAT(detail::outlier_warning(scene.views, result, false), HasSubstr("the detections there look wrong"));
+  const std::string line = detail::outlier_warning(scene.views, result, true);
+  EXPECT_THAT(line, AllOf(HasSubstr("view view4"), HasSubstr("at the bound of its range"),
+                          Not(HasSubstr("detections there look wrong"))));
+}
+
+// OpenCV's sample with eucm: the fit pins alpha at 1 and rejects corners of left02; the
+// warnings say alpha is at its bound and do not blame left02's detections.
+TEST(Diagnostics, EucmOnTheLeftSampleSaysAlphaIsAtItsBound) {
+  CalibrationOptions options;
+  options.image_width = 640;
+  options.image_height = 480;
+  options.model = CameraModel::kEucm;
+  const CalibrationResult result = calibrate(testing::left_sample_views(25.0), options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  const std::string warnings = all_warnings(result);
+  EXPECT_THAT(warnings, HasSubstr("the eucm model's alpha = "));
+  EXPECT_THAT(warnings, HasSubstr("at the upper bound 1 of its valid range [0, 1]"));
+  EXPECT_THAT(warnings, Not(HasSubstr("the detections there look wrong")));
+  std::printf("alpha %.9f, %d outliers\n%s", result.camera.params()[result.camera.param_index("alpha")],
+              result.num_outliers, warnings.c_str());
 }
 
 }  // namespace

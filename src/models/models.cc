@@ -17,6 +17,11 @@ template <typename Model>
 struct HasJointlyRedundant<Model, std::void_t<decltype(Model::kJointlyRedundant)>>
     : std::true_type {};
 
+template <typename Model, typename = void>
+struct HasParamRanges : std::false_type {};
+template <typename Model>
+struct HasParamRanges<Model, std::void_t<decltype(Model::kParamRanges)>> : std::true_type {};
+
 template <typename... Models>
 std::vector<ModelInfo> make_infos(ModelList<Models...>) {
   std::vector<ModelInfo> infos;
@@ -42,6 +47,9 @@ std::vector<ModelInfo> make_infos(ModelList<Models...>) {
       info.first_order_null_coefficient = Model::kFirstOrderNullCoefficient;
       info.first_order_null_value = Model::kFirstOrderNullValue;
       info.first_order_null_note = Model::kFirstOrderNullNote;
+    }
+    if constexpr (HasParamRanges<Model>::value) {
+      info.param_ranges.assign(Model::kParamRanges.begin(), Model::kParamRanges.end());
     }
     if constexpr (HasJointlyRedundant<Model>::value) {
       info.jointly_redundant = strings(Model::kJointlyRedundant);

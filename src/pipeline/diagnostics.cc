@@ -33,7 +33,49 @@ bool has_image(const Camera& camera) {
 
 }  // namespace
 
-std::string outlier_warning(const std::vector<View>& views, const CalibrationResult& result) {
+std::vector<std::string> bound_warnings(const CalibrationResult& result) {
+  std::vector<std::string> out;
+  const Camera& camera = result.camera;
+  const ModelInfo& info = model_info(camera.model());
+  for (const ParamRange& range : info.param_ranges) {
+    const int p = range.index;
+    if (p < 0 || p >= camera.num_params() || static_cast<size_t>(p) >= result.estimated.size() ||
+        !result.estimated[static_cast<size_t>(p)]) {
+      continue;
+    }
+    const double value = camera.params()[p];
+    // Within a thousandth of the range (of the bound's size, or of 1, for a half-open one)
+    // of an end: the solver stopped there because the model cannot go further.
+    const bool finite = std::isfinite(range.lower) && std::isfinite(range.upper);
+    const auto margin = [&](double bound) {
+      return 1e-3 * (finite ? range.upper - range.lower : std::max(1.0, std::abs(bound)));
+    };
+    double bound = 0.0;
+    const char* side = nullptr;
+    if (std::isfinite(range.lower) && value - range.lower <= margin(range.lower)) {
+      bound = range.lower;
+      side = "lower";
+    } else if (std::isfinite(range.upper) && range.upper - value <= margin(range.upper)) {
+      bound = range.upper;
+      side = "upper";
+    }
+    if (side == nullptr) continue;
+    std::vector<std::string> others;
+    for (const ModelInfo& m : all_models()) {
+      if (m.id != camera.model()) others.push_back(m.name);
+    }
+    const auto end = [](double v) { return std::isfinite(v) ? fmt("%g", v) : std::string(v < 0 ? "-inf" : "inf"); };
+    out.push_back("the " + info.name + " model's " + camera.param_name(p) + " = " + fmt("%.6g", value) +
+                  " is at the " + side + " bound " + fmt("%g", bound) + " of its valid range [" +
+                  end(range.lower) + ", " + end(range.upper) + "]: the model cannot bend further "
+                  "to fit this lens, so the fit (and any outliers it rejects) reflects the model, "
+                  "not the data; try another lens model (" + join(others) + ")");
+  }
+  return out;
+}
+
+std::string outlier_warning(const std::vector<View>& views, const CalibrationResult& result,
+                            bool model_at_bound) {
   int rejected = 0, total = 0;
   std::vector<std::pair<int, size_t>> per_view;  // (outliers, view index)
   std::vector<double> all_radius, rejected_radius;
@@ -89,9 +131,15 @@ std::string outlier_warning(const std::vector<View>& views, const CalibrationRes
       const size_t v = per_view[i].second;
       names.push_back(view_label(views[v], v) + " (" + std::to_string(per_view[i].first) + ")");
     }
-    line += std::string(radial ? "; " : ", ") + "most of them in " + join(names) +
-            ": the detections there look wrong; check those images, try another detector, "
-            "or re-shoot those views";
+    line += std::string(radial ? "; " : ", ") + "most of them in " + join(names);
+    // With a parameter pinned at its bound the model misfits: that, not the detections, may
+    // be what the rejection shows.
+    line += model_at_bound
+                ? ": a lens model parameter is at the bound of its range (see that warning), so "
+                  "the model may not fit the lens there; try another model before doubting "
+                  "the detections"
+                : ": the detections there look wrong; check those images, try another "
+                  "detector, or re-shoot those views";
   }
   return line;
 }
@@ -300,7 +348,10 @@ std::vector<std::string> coverage_warnings(const std::vector<View>& views,
 
 void add_diagnostics(const std::vector<View>& views, const Eigen::MatrixXd& reduced_S,
                      const Eigen::MatrixXd& basis, CalibrationResult* result) {
-  if (std::string line = outlier_warning(views, *result); !line.empty()) {
+  // A parameter at its bound first: it explains the rest (outliers, misfit).
+  const std::vector<std::string> bounds = bound_warnings(*result);
+  for (const std::string& line : bounds) result->warnings.push_back(line);
+  if (std::string line = outlier_warning(views, *result, !bounds.empty()); !line.empty()) {
     result->warnings.push_back(std::move(line));
   }
   if (std::string line = folding_warning(result->camera); !line.empty()) {

@@ -3,6 +3,7 @@
 // determine, and the coverage of the image and of the tilts (docs/method.md, "Warnings").
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -17,8 +18,15 @@ namespace camcalib::detail {
 void add_diagnostics(const std::vector<View>& views, const Eigen::MatrixXd& reduced_S,
                      const Eigen::MatrixXd& basis, CalibrationResult* result);
 
-/// Rejection that looks like misfit or bad detection; empty when it does not.
-std::string outlier_warning(const std::vector<View>& views, const CalibrationResult& result);
+/// Estimated parameters at (within a thousandth of the range of) a bound of their model's
+/// valid range (ModelInfo::param_ranges): one line each, naming the parameter and the bound
+/// and suggesting the other models.
+std::vector<std::string> bound_warnings(const CalibrationResult& result);
+/// Rejection that looks like misfit or bad detection; empty when it does not. With
+/// `model_at_bound` (bound_warnings() said something) the rejection concentrated in a few
+/// views is put down to the model, not to the detections.
+std::string outlier_warning(const std::vector<View>& views, const CalibrationResult& result,
+                            bool model_at_bound = false);
 /// Distortion that folds inside the image (needs the image size); empty when it does not.
 std::string folding_warning(const Camera& camera);
 /// Parameters not determined by the data.

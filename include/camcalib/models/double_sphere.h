@@ -142,6 +142,9 @@ struct DoubleSphereModel {
   static double max_angle(const double* params);
 
   static bool params_valid(const double* params);
+  /// The ends params_valid() enforces: xi in (-1, 1], alpha in [0, 1].
+  static constexpr std::array<ParamRange, 2> kParamRanges{
+      {{kXi, -1.0, 1.0}, {kAlpha, 0.0, 1.0}}};
 
   /// basalt's start, xi = 0 and alpha = 0.5: then d2 = d1 and m = (d1 + z) / 2, so a ray
   /// at angle theta from the axis lands at radius r = f 2 sin(theta) / (1 + cos(theta))

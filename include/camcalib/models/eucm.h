@@ -114,6 +114,9 @@ struct EucmModel {
   static double max_angle(const double* params);
 
   static bool params_valid(const double* params);
+  /// The ends params_valid() enforces: alpha in [0, 1], beta > 0.
+  static constexpr std::array<ParamRange, 2> kParamRanges{
+      {{kAlpha, 0.0, 1.0}, {kBeta, 0.0, HUGE_VAL}}};
 
   /// basalt's start, alpha = 0.5 and beta = 1: then d = |p| and m = (|p| + z) / 2, so a
   /// ray at angle theta from the axis lands at radius r = 2 f tan(theta / 2), the

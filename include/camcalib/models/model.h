@@ -58,6 +58,12 @@
 // calibrate() then reports such a minimum with the coefficient's standard deviation 0 and
 // a warning, instead of refusing it as degenerate views.
 //
+// Optional, for coefficients whose valid range has an end (eucm's alpha in [0, 1]):
+//   static constexpr std::array<ParamRange, N> kParamRanges;  // {index, lower, upper}
+// the ends params_valid() enforces (+-infinity for none; open or closed alike). The
+// solver cannot step beyond them, so a fit that ends at one is the model failing to fit
+// the lens: calibrate() warns, naming the parameter and the bound.
+//
 // Optional, for coefficients that are redundant together (opencv8's k1..k6):
 //   static constexpr std::array<const char*, N> kJointlyRedundant;
 //   static constexpr const char* kJointlyRedundantNote;
@@ -94,6 +100,14 @@ enum class CameraModel : std::uint8_t {
 /// length with the model's own initial coefficients (docs/method.md, "Wide-angle
 /// initialisation"), for models whose image of a board row is not a line.
 enum class InitMethod : std::uint8_t { kPinholeClosedForm, kFocalSearch };
+
+/// The valid range of one parameter (models/model.h, kParamRanges): params[index] in
+/// [lower, upper], either end +-infinity when there is none.
+struct ParamRange {
+  int index = 0;
+  double lower = -HUGE_VAL;
+  double upper = HUGE_VAL;
+};
 
 /// Indices shared by every model's parameter vector.
 enum CommonParam : int { kFx = 0, kFy, kCx, kCy, kSkew, kNumCommonParams };

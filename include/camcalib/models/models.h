@@ -80,6 +80,8 @@ struct ModelInfo {
   int first_order_null_coefficient = -1;
   double first_order_null_value = 0.0;
   std::string first_order_null_note;
+  /// The valid ranges of the parameters that have one (models/model.h, kParamRanges).
+  std::vector<ParamRange> param_ranges;
   /// Coefficients redundant when all are estimated (models/model.h), and why; empty if none.
   std::vector<std::string> jointly_redundant;
   std::string jointly_redundant_note;
