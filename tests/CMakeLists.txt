@@ -54,6 +54,7 @@ if(CAMCALIB_BUILD_IO)
   camcalib_add_test(undistort_test SOURCES undistort_test.cc LIBS camcalib::io ${OpenCV_LIBS})
   camcalib_add_test(report_test SOURCES report_test.cc
                     LIBS camcalib::io nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  target_include_directories(report_test PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
   # camcalib::io's parsers and writers; calib_app run as a program.
   camcalib_add_test(corner_io_test SOURCES corner_io_test.cc LIBS camcalib::io)
   camcalib_add_test(result_io_test SOURCES result_io_test.cc

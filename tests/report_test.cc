@@ -1,4 +1,5 @@
 // camcalib_io's report pictures and their numbers (report.h), on synthetic views.
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -10,6 +11,7 @@
 
 #include "camcalib/io/report.h"
 #include "camcalib/io/result_io.h"
+#include "report_uncertainty.h"  // src/io: the uncertainty map
 #include "support/io_test_util.h"
 #include "support/synthetic.h"
 
@@ -352,6 +354,72 @@ TEST(Report, WorstViewShowsTheBoardRegionEnlarged) {
     }
   }
   EXPECT_GT(last - first, 3.5 * (x1 - x0));
+}
+
+}  // namespace
+}  // namespace camcalib
+
+namespace camcalib {
+namespace {
+
+// The compare map (draw_difference_map): a log colour scale, so that a difference from
+// hundredths of a pixel at the centre to tens at the corners shows more than one colour,
+// and contour labels that overlap neither each other nor the titles and ticks.
+TEST(DifferenceMap, LogScaleAndLabelsThatDoNotOverlap) {
+  CameraDifference d;
+  d.ok = true;
+  d.columns = 60;
+  d.rows = 45;
+  // 0.01 px at the centre growing as r^4 to about 60 px at the corners (what two
+  // calibrations extrapolated beyond their boards look like).
+  for (int i = 0; i < d.rows; ++i) {
+    for (int j = 0; j < d.columns; ++j) {
+      const double x = (j - 29.5) / 29.5, y = (i - 22.0) / 22.0;
+      const double r2 = x * x + y * y;
+      d.difference_px.push_back(0.01 + 15.0 * r2 * r2);
+    }
+  }
+  d.median_px = 1.0;
+  d.p95_px = 20.0;
+  d.max_px = 60.0;
+  PictureText text;
+  const cv::Mat picture = draw_difference_map(d, 1280, 960, "Projection difference a vs b", &text);
+  ASSERT_FALSE(picture.empty());
+  expect_readable(picture, text, "difference map");
+  // Contour labels and colour-bar ticks over the decades.
+  for (const std::string level : {"0.1", "1", "10"}) {
+    EXPECT_TRUE(std::any_of(text.labels.begin(), text.labels.end(),
+                            [&](const ReportLabel& l) { return l.text == level; })) << level;
+  }
+  int contour_labels = 0;  // inside the map (20, 50, 640 x 480)
+  for (const ReportLabel& l : text.labels) contour_labels += (l.box.x < 660 && l.box.y > 50) ? 1 : 0;
+  EXPECT_GE(contour_labels, 5);
+  // Halfway from the centre to the left border (about 0.95 px): the middle of the log
+  // scale (viridis 0.55, green about 160), where a linear scale to 60 px would be its
+  // darkest purple (green below 40).
+  const cv::Scalar mean = cv::mean(picture(cv::Rect(20 + 160 - 3, 50 + 240 - 3, 7, 7)));
+  EXPECT_GT(mean[1], 100.0);
+}
+
+// The uncertainty map (report_uncertainty.h) draws through the same heat map: its
+// contour labels and colour-bar ticks overlap nothing.
+TEST(DifferenceMap, UncertaintyMapLabelsDoNotOverlap) {
+  testing::SyntheticOptions board;
+  board.num_views = 10;
+  board.noise_px = 0.3;
+  const Camera truth = testing::default_synthetic_camera();
+  CalibrationOptions options;
+  options.image_width = truth.image_width();
+  options.image_height = truth.image_height();
+  const CalibrationResult result = calibrate(testing::make_scene(truth, board).views, options);
+  ASSERT_TRUE(result.ok()) << result.message;
+  PictureText text;
+  const cv::Mat picture = detail::draw_uncertainty_map(result, cv::Size(1280, 960), &text);
+  ASSERT_FALSE(picture.empty());
+  expect_readable(picture, text, "uncertainty map");
+  int contour_labels = 0;  // inside the map (20, 50, 640 x 480)
+  for (const ReportLabel& l : text.labels) contour_labels += (l.box.x < 660 && l.box.y > 50) ? 1 : 0;
+  EXPECT_GE(contour_labels, 2);
 }
 
 }  // namespace

@@ -20,6 +20,7 @@
 
 #include "camcalib/version.h"
 #include "file_util.h"
+#include "picture.h"
 #include "report_uncertainty.h"
 
 namespace camcalib {
@@ -54,63 +55,8 @@ int text_width(const std::string& s, double scale = 0.45) {
   return cv::getTextSize(s, kFont, scale, 1, &baseline).width;
 }
 
-// A picture and the text it holds. Every piece of text goes through text() or place(),
-// which record its bounding box, so that the tests can check that no two overlap
-// (PictureText, report.h); place() draws a label only where it overlaps no earlier one.
-struct Canvas {
-  cv::Mat img;
-  PictureText* out = nullptr;
-  std::vector<cv::Rect> boxes;
-
-  Canvas(int rows, int cols, PictureText* text_out) : img(rows, cols, CV_8UC3, kWhite), out(text_out) {
-    if (out) *out = PictureText{};
-  }
-
-  // The box of `s` drawn with its baseline starting at `at` (boxed: with a margin).
-  static cv::Rect box_of(const std::string& s, cv::Point at, double scale, bool boxed) {
-    int baseline = 0;
-    const cv::Size size = cv::getTextSize(s, kFont, scale, 1, &baseline);
-    const int m = boxed ? 2 : 0;
-    return {at.x - m, at.y - size.height - m, size.width + 2 * m, size.height + baseline + 2 * m};
-  }
-  bool free(const cv::Rect& box) const {
-    if (box.x < 0 || box.y < 0 || box.x + box.width > img.cols || box.y + box.height > img.rows) {
-      return false;
-    }
-    for (const cv::Rect& b : boxes) {
-      if ((b & box).area() > 0) return false;
-    }
-    return true;
-  }
-  void record(const std::string& s, const cv::Rect& box) {
-    boxes.push_back(box);
-    if (out) out->labels.push_back({s, box});
-  }
-  // Text at a fixed place (titles, ticks, legends); a box on white under `boxed` text.
-  cv::Rect text(const std::string& s, cv::Point at, double scale = 0.45,
-                const cv::Scalar& colour = kBlack, int thickness = 1, bool boxed = false) {
-    const cv::Rect box = box_of(s, at, scale, boxed);
-    if (boxed) cv::rectangle(img, box, kWhite, cv::FILLED);
-    cv::putText(img, s, at, kFont, scale, colour, thickness, cv::LINE_AA);
-    record(s, box);
-    return box;
-  }
-  // A boxed label at the first of `candidates` (baseline-left points) where it overlaps no
-  // earlier text; false (nothing drawn) when there is none.
-  bool place(const std::string& s, const std::vector<cv::Point>& candidates, double scale,
-             cv::Point* where = nullptr) {
-    for (const cv::Point& at : candidates) {
-      if (!free(box_of(s, at, scale, true))) continue;
-      text(s, at, scale, kBlack, 1, true);
-      if (where) *where = at;
-      return true;
-    }
-    return false;
-  }
-  void legend(const std::string& s) {
-    if (out) out->legend.push_back(s);
-  }
-};
+// The canvas that records its text (picture.h), shared with report_uncertainty.cc.
+using detail::Canvas;
 
 // Baseline-left points that put a label of `size` around `p`: beside it first, then on
 // rings of growing radius (up to `max_radius` px), so that a crowded spot still gets it
@@ -690,30 +636,12 @@ cv::Mat draw_distortion(const Camera& camera, cv::Size image_size, const std::ve
   }
   cross(img, cv::Point2d(frame.x + (K.cx + 0.5) * s, frame.y + (K.cy + 0.5) * s), 6, kWhite, 2);
 
-  // Colour bar with the contour levels as ticks.
-  const cv::Rect bar(frame.x + frame.width + 20, frame.y, 20, frame.height);
-  for (int y = 0; y < bar.height; ++y) {
-    cv::Mat one(1, 1, CV_8UC1, cv::Scalar(255.0 * (bar.height - 1 - y) / std::max(1, bar.height - 1)));
-    cv::Mat c;
-    cv::applyColorMap(one, c, cv::COLORMAP_VIRIDIS);
-    const cv::Vec3b v = c.at<cv::Vec3b>(0, 0);
-    cv::line(img, cv::Point(bar.x, bar.y + y), cv::Point(bar.x + bar.width - 1, bar.y + y),
-             cv::Scalar(v[0], v[1], v[2]));
-  }
-  cv::rectangle(img, bar, kBlack, 1);
-  // A tick whose label would touch an earlier one is left out (the top and 0 first).
-  const auto tick = [&](double value) {
-    const int y = bar.y + int(std::lround((1.0 - value / top) * (bar.height - 1)));
-    const std::string s = fmt("%g", value);
-    const cv::Point at(bar.x + bar.width + 7, y + 4);
-    if (!c.free(Canvas::box_of(s, at, 0.38, false))) return;
-    cv::line(img, cv::Point(bar.x + bar.width, y), cv::Point(bar.x + bar.width + 4, y), kBlack);
-    c.text(s, at, 0.38);
-  };
-  tick(std::round(top * 10) / 10);
-  tick(0.0);
-  for (auto level = drawn.rbegin(); level != drawn.rend(); ++level) tick(*level);
-  c.text("px", cv::Point(bar.x, bar.y + bar.height + 16), 0.4);
+  // Colour bar with the contour levels as ticks (the top and 0 first; a tick whose label
+  // would touch an earlier one is left out).
+  std::vector<double> ticks = {std::round(top * 10) / 10, 0.0};
+  ticks.insert(ticks.end(), drawn.rbegin(), drawn.rend());
+  detail::draw_colour_bar(c, cv::Rect(frame.x + frame.width + 20, frame.y, 20, frame.height),
+                          [top](double value) { return value / top; }, ticks, "px");
   return c.img;
 }
 

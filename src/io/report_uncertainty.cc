@@ -12,6 +12,7 @@
 #include "camcalib/io/report.h"
 #include "camcalib/uncertainty.h"
 #include "image_codecs.h"
+#include "picture.h"
 
 namespace camcalib::detail {
 namespace {
@@ -52,85 +53,94 @@ std::vector<double> contour_levels(double low, double high) {
 }  // namespace
 
 cv::Mat draw_heat_map(const cv::Mat& coarse, const cv::Mat& coarse_valid, cv::Size image_size,
-                      const std::string& title, const std::string& subtitle) {
+                      const std::string& title, const std::string& subtitle, PictureText* text_out) {
   double low = std::numeric_limits<double>::infinity(), high = 0.0;
+  double low_positive = std::numeric_limits<double>::infinity();
   for (int i = 0; i < coarse.rows; ++i) {
     for (int j = 0; j < coarse.cols; ++j) {
       if (!coarse_valid.at<unsigned char>(i, j)) continue;
-      low = std::min(low, coarse.at<double>(i, j));
-      high = std::max(high, coarse.at<double>(i, j));
+      const double v = coarse.at<double>(i, j);
+      low = std::min(low, v);
+      high = std::max(high, v);
+      if (v > 0.0) low_positive = std::min(low_positive, v);
     }
   }
-  if (!(high > 0.0)) {
-    high = 1e-3;
-    if (!std::isfinite(low)) low = 0.0;
-  }
+  if (!std::isfinite(low)) low = 0.0;
+  // A log colour scale over at most four decades below the largest value: the differences
+  // of two calibrations run from hundredths of a pixel at the centre to tens at the
+  // extrapolated corners, where a linear scale shows one colour. Below its bottom, one
+  // colour; all 0 (a calibration against itself): the bottom colour.
+  const double top = high > 0.0 ? high : 1e-3;
+  double bottom = std::max(std::isfinite(low_positive) ? low_positive : top, top * 1e-4);
+  if (!(bottom < top)) bottom = top / 10.0;  // one value everywhere: a decade below it
+  const double log_bottom = std::log10(bottom), log_range = std::log10(top) - log_bottom;
+  const auto fraction = [=](double v) {
+    return v > 0.0 ? std::clamp((std::log10(v) - log_bottom) / log_range, 0.0, 1.0) : 0.0;
+  };
   const double scale = std::min(1.0, 640.0 / image_size.width);
   const cv::Size shown(std::max(2, int(image_size.width * scale)), std::max(2, int(image_size.height * scale)));
   cv::Mat values, valid;
   cv::resize(coarse, values, shown, 0, 0, cv::INTER_LINEAR);
   cv::resize(coarse_valid, valid, shown, 0, 0, cv::INTER_NEAREST);
-  cv::Mat scaled, colours;
-  values.convertTo(scaled, CV_8UC1, 255.0 / high);
+  cv::Mat scaled(shown, CV_8UC1), colours;
+  for (int y = 0; y < shown.height; ++y) {
+    for (int x = 0; x < shown.width; ++x) {
+      scaled.at<unsigned char>(y, x) =
+          cv::saturate_cast<unsigned char>(255.0 * fraction(values.at<double>(y, x)));
+    }
+  }
   cv::applyColorMap(scaled, colours, cv::COLORMAP_VIRIDIS);
   colours.setTo(cv::Scalar(190, 190, 190), ~valid);
 
   const cv::Rect frame(20, 50, shown.width, shown.height);
-  cv::Mat img(frame.y + frame.height + 20, std::max(760, frame.x + frame.width + 110), CV_8UC3, kWhite);
-  colours.copyTo(img(frame));
-  cv::Mat view = img(frame);
-  std::vector<double> levels = contour_levels(low, high);
+  Canvas c(frame.y + frame.height + 30, std::max(760, frame.x + frame.width + 110), text_out);
+  colours.copyTo(c.img(frame));
+  cv::Mat view = c.img(frame);
+  // The titles first: the contour labels and the ticks go where they leave room.
+  c.text(title + ", " + fmt("%.3g", low) + " to " + fmt("%.3g", high) + " px", cv::Point(20, 22), 0.5);
+  c.text(subtitle, cv::Point(20, 42), 0.4);
+  const std::vector<double> levels = contour_levels(std::max(low, bottom), high);
+  const auto inside = [&](cv::Point p) {
+    return p.x > 0 && p.y > 0 && p.x < shown.width - 1 && p.y < shown.height - 1;
+  };
   for (const double level : levels) {
     cv::Mat above = (values >= level) & valid;
     std::vector<std::vector<cv::Point>> contours;
     cv::findContours(above, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
-    const auto inside = [&](cv::Point p) {
-      return p.x > 0 && p.y > 0 && p.x < shown.width - 1 && p.y < shown.height - 1;
-    };
-    cv::Point label_at(-1, -1);
-    for (const auto& c : contours) {
-      for (std::size_t k = 0; k < c.size(); ++k) {
-        const cv::Point a = c[k], b = c[(k + 1) % c.size()];
-        if (inside(a) && inside(b)) {
-          cv::line(view, a, b, kWhite, 1, cv::LINE_AA);
-          if (label_at.x < 0 || a.y < label_at.y) label_at = a;  // the topmost point
-        }
+    // The label goes beside a point of the iso-line: the topmost first, then others
+    // along it, at the first place where it touches no earlier text (boxed on white).
+    std::vector<cv::Point> points;
+    for (const auto& contour : contours) {
+      for (std::size_t k = 0; k < contour.size(); ++k) {
+        const cv::Point a = contour[k], b = contour[(k + 1) % contour.size()];
+        if (!inside(a) || !inside(b)) continue;
+        cv::line(view, a, b, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+        if (k % 6 == 0) points.push_back(a);
       }
     }
-    if (label_at.x >= 0) {
-      cv::putText(view, fmt("%g", level), label_at + cv::Point(3, 12), cv::FONT_HERSHEY_SIMPLEX,
-                  0.38, kWhite, 1, cv::LINE_AA);
+    std::stable_sort(points.begin(), points.end(), [](cv::Point a, cv::Point b) { return a.y < b.y; });
+    const std::string s = fmt("%g", level);
+    std::vector<cv::Point> candidates;
+    for (const cv::Point& p : points) {
+      const cv::Point at = frame.tl() + p + cv::Point(3, 12);
+      // Inside the map only.
+      const cv::Rect box = Canvas::box_of(s, at, 0.38, true);
+      if ((box & frame) == box) candidates.push_back(at);
     }
+    c.place(s, candidates, 0.38);
   }
-  // Colour bar.
-  const cv::Rect bar(frame.x + frame.width + 20, frame.y, 20, frame.height);
-  for (int y = 0; y < bar.height; ++y) {
-    cv::Mat one(1, 1, CV_8UC1, cv::Scalar(255.0 * (bar.height - 1 - y) / std::max(1, bar.height - 1)));
-    cv::Mat c;
-    cv::applyColorMap(one, c, cv::COLORMAP_VIRIDIS);
-    const cv::Vec3b v = c.at<cv::Vec3b>(0, 0);
-    cv::line(img, cv::Point(bar.x, bar.y + y), cv::Point(bar.x + bar.width - 1, bar.y + y),
-             cv::Scalar(v[0], v[1], v[2]));
-  }
-  cv::rectangle(img, bar, kBlack, 1);
-  int last_tick = -100;
-  const auto tick = [&](double value) {
-    const int y = bar.y + int(std::lround((1.0 - value / high) * (bar.height - 1)));
-    if (std::abs(y - last_tick) < 12) return;
-    last_tick = y;
-    cv::line(img, cv::Point(bar.x + bar.width, y), cv::Point(bar.x + bar.width + 4, y), kBlack);
-    text(img, fmt("%.3g", value), cv::Point(bar.x + bar.width + 7, y + 4), 0.38);
-  };
-  tick(high);
-  for (auto level = levels.rbegin(); level != levels.rend(); ++level) tick(*level);
-  tick(0.0);
-  text(img, "px", cv::Point(bar.x, bar.y - 8), 0.4);
-  text(img, title + ", " + fmt("%.3g", low) + " to " + fmt("%.3g", high) + " px", cv::Point(20, 22), 0.5);
-  text(img, subtitle, cv::Point(20, 42), 0.4);
-  return img;
+  // Colour bar: the top, the bottom of the scale and the contour levels as ticks.
+  std::vector<double> ticks = {high > 0.0 ? high : 0.0, bottom};
+  ticks.insert(ticks.end(), levels.rbegin(), levels.rend());
+  std::vector<double> rounded;
+  for (const double t : ticks) rounded.push_back(std::stod(fmt("%.3g", t)));
+  draw_colour_bar(c, cv::Rect(frame.x + frame.width + 20, frame.y, 20, frame.height), fraction,
+                  rounded, "px (log)");
+  return c.img;
 }
 
-cv::Mat draw_uncertainty_map(const CalibrationResult& result, cv::Size image_size) {
+cv::Mat draw_uncertainty_map(const CalibrationResult& result, cv::Size image_size,
+                             PictureText* text_out) {
   if (image_size.width <= 1 || image_size.height <= 1) return {};
   // The uncertainty varies smoothly: computed on a grid of about 48 columns, then
   // interpolated to the shown size.
@@ -153,7 +163,8 @@ cv::Mat draw_uncertainty_map(const CalibrationResult& result, cv::Size image_siz
   return draw_heat_map(coarse, coarse_valid, image_size,
                        "Projection uncertainty at infinity: worst-direction 1-sigma",
                        "pixel noise " + fmt("%.3g", result.pixel_noise_px) +
-                           " px; white lines: contours in px");
+                           " px; white lines: contours in px; log colour scale",
+                       text_out);
 }
 
 cv::Mat draw_uncertainty_vs_distance(const CalibrationResult& result, cv::Size image_size) {
@@ -241,6 +252,21 @@ IoStatus write_difference_map(const std::string& path, const CameraDifference& d
   if (!difference.ok || difference.rows < 2 || difference.columns < 2) {
     return IoStatus::failure(path, 0, "no difference to draw: " + difference.problem);
   }
+  try {
+    const cv::Mat img = draw_difference_map(difference, width, height, title);
+    if (img.empty() || !detail::imwrite(path, img)) return IoStatus::failure(path, 0, "cannot write the picture");
+  } catch (const std::exception& e) {
+    return IoStatus::failure(path, 0, std::string("cannot draw the picture: ") + e.what());
+  }
+  return IoStatus{};
+}
+
+cv::Mat draw_difference_map(const CameraDifference& difference, int width, int height,
+                            const std::string& title, PictureText* text) {
+  if (!difference.ok || difference.rows < 2 || difference.columns < 2 || width <= 1 || height <= 1 ||
+      difference.difference_px.size() != static_cast<size_t>(difference.rows) * static_cast<size_t>(difference.columns)) {
+    return {};
+  }
   cv::Mat coarse(difference.rows, difference.columns, CV_64FC1);
   cv::Mat valid(difference.rows, difference.columns, CV_8UC1, cv::Scalar(0));
   for (int i = 0; i < difference.rows; ++i) {
@@ -250,17 +276,12 @@ IoStatus write_difference_map(const std::string& path, const CameraDifference& d
       if (d >= 0.0) valid.at<unsigned char>(i, j) = 255;
     }
   }
-  try {
-    char subtitle[160];
-    std::snprintf(subtitle, sizeof subtitle,
-                  "median %.3g px, 95%% %.3g px, max %.3g px; white lines: contours in px",
-                  difference.median_px, difference.p95_px, difference.max_px);
-    const cv::Mat img = detail::draw_heat_map(coarse, valid, cv::Size(width, height), title, subtitle);
-    if (img.empty() || !detail::imwrite(path, img)) return IoStatus::failure(path, 0, "cannot write the picture");
-  } catch (const std::exception& e) {
-    return IoStatus::failure(path, 0, std::string("cannot draw the picture: ") + e.what());
-  }
-  return IoStatus{};
+  char subtitle[200];
+  std::snprintf(subtitle, sizeof subtitle,
+                "median %.3g px, 95%% %.3g px, max %.3g px; fit %s; contours in px, log scale",
+                difference.median_px, difference.p95_px, difference.max_px,
+                difference.weighted ? "weighted by the uncertainties" : "in the central region");
+  return detail::draw_heat_map(coarse, valid, cv::Size(width, height), title, subtitle, text);
 }
 
 }  // namespace camcalib

@@ -145,8 +145,14 @@ IoStatus write_report(const std::string& dir, const std::vector<View>& views,
                       const CalibrationResult& result, const ReportOptions& options = {});
 
 /// The difference map of `calib_app compare` (compare_cameras()) over the width x height
-/// image as a PNG at `path`: colour with contours in px. Fails (path, no line) when the
-/// difference is not ok or the file cannot be written.
+/// image: a log colour scale with contours in px, their labels where they overlap no other
+/// text (`text`: PictureText above), and what the fit used in the subtitle. Empty when the
+/// difference is not ok.
+cv::Mat draw_difference_map(const CameraDifference& difference, int width, int height,
+                            const std::string& title, PictureText* text = nullptr);
+
+/// draw_difference_map() as a PNG at `path`. Fails (path, no line) when the difference is
+/// not ok or the file cannot be written.
 IoStatus write_difference_map(const std::string& path, const CameraDifference& difference,
                               int width, int height, const std::string& title);
 
