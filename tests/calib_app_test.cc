@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -1618,6 +1619,51 @@ TEST(CalibAppCompare, AgainstItselfIsZeroWithJsonAndMap) {
   ASSERT_EQ(k["comparisons"].size(), 2u);
   EXPECT_EQ(number(k["distance"]), 500.0);
   EXPECT_GT(number(k["comparisons"][1]["max_px"]), 0.01);
+}
+
+// Both camcalib JSON files carry "projection_uncertainty" at infinity: the fit is weighted
+// by both (and says so); at another distance, or against a file without the grid (OpenCV
+// YAML), it is the central one, with the reason. A malformed grid is unreadable (exit 3).
+TEST(CalibAppCompare, WeightedByBothUncertaintiesWhenBothFilesCarryThem) {
+  TempDir tmp;
+  const std::string a = tmp.file("a.json"), b = tmp.file("b.json"), yaml = tmp.file("b.yaml");
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", a, "--quiet"}, kDataArgs)).exit_code, 0);
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", b, "--quiet", "--distortion",
+                                    "k1,k2"}, kDataArgs)).exit_code, 0);
+  ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", yaml, "--quiet", "--distortion",
+                                    "k1,k2"}, kDataArgs)).exit_code, 0);
+  const std::string out = tmp.file("diff.json");
+  const RunResult weighted = run_app(tmp, {"compare", a, b, yaml, "--output", out});
+  ASSERT_EQ(weighted.exit_code, 0) << weighted.err;
+  EXPECT_THAT(weighted.out, HasSubstr("b.json: median"));
+  EXPECT_THAT(weighted.out, HasSubstr("fit weighted by both projection uncertainties"));
+  EXPECT_THAT(weighted.out, HasSubstr("fit within 80 px of the centre (" + yaml +
+                                      " has no projection uncertainty)"));
+  const Json j = Json::parse(read_text(out));
+  ASSERT_EQ(j["comparisons"].size(), 2u);
+  EXPECT_EQ(j["comparisons"][0]["fit"], "uncertainties");
+  EXPECT_TRUE(j["comparisons"][0]["focus_radius_px"].is_null());
+  EXPECT_EQ(j["comparisons"][0]["fitted_points"].get<int>(), 60 * 45);
+  EXPECT_EQ(j["comparisons"][1]["fit"], "central");
+  EXPECT_EQ(number(j["comparisons"][1]["focus_radius_px"]), 80.0);
+  // The same two models, weighted or not, differ (the weights decide the rotation).
+  EXPECT_NE(number(j["comparisons"][0]["median_px"]), number(j["comparisons"][1]["median_px"]));
+  // At a distance the files' grids (at infinity) do not hold: the central region.
+  const RunResult near = run_app(tmp, {"compare", a, b, "--distance", "500"});
+  ASSERT_EQ(near.exit_code, 0) << near.err;
+  EXPECT_THAT(near.out, HasSubstr("fit within 80 px of the centre (" + a + "'s projection "
+                                  "uncertainty is at infinity, not at distance 500)"));
+  // A malformed grid: the file cannot be read, nothing is written.
+  Json broken = Json::parse(read_text(b));
+  broken["projection_uncertainty"]["values_px"] = Json::array({1.0, 2.0});
+  const std::string bad = tmp.file("bad.json");
+  std::ofstream(bad) << broken.dump(2);
+  const std::string none = tmp.file("none.json");
+  const RunResult unreadable = run_app(tmp, {"compare", a, bad, "--output", none});
+  EXPECT_EQ(unreadable.exit_code, 3);
+  EXPECT_THAT(unreadable.err, HasSubstr("\"projection_uncertainty\": \"values_px\" is not an array"));
+  EXPECT_EQ(unreadable.out, "");
+  EXPECT_FALSE(fs::exists(none));
 }
 
 TEST(CalibAppCompare, ErrorsExitWithTheirCodes) {
