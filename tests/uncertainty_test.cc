@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "support/mrcal.h"
 #include "support/synthetic.h"
 
 namespace camcalib {
@@ -25,28 +26,6 @@ using testing::SyntheticOptions;
 using testing::SyntheticScene;
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
-
-const char* kPython = "/usr/bin/python3";  // Debian's python3-mrcal lives there.
-
-bool have_mrcal() {
-  const std::string command = std::string(kPython) + " -c 'import mrcal' > /dev/null 2>&1";
-  return std::system(command.c_str()) == 0;
-}
-
-// mrcal's intrinsics vector (fx fy cx cy, then its distortion order) of our camera.
-std::vector<double> mrcal_intrinsics(const Camera& camera, std::string* lensmodel) {
-  const CameraParams& p = camera.params();
-  std::vector<double> out{p[kFx], p[kFy], p[kCx], p[kCy]};
-  const auto at = [&](const char* name) { return p[camera.param_index(name)]; };
-  for (const char* name : {"k1", "k2", "p1", "p2", "k3"}) out.push_back(at(name));
-  if (camera.model() == CameraModel::kOpencv8) {
-    for (const char* name : {"k4", "k5", "k6"}) out.push_back(at(name));
-    *lensmodel = "LENSMODEL_OPENCV8";
-  } else {
-    *lensmodel = "LENSMODEL_OPENCV5";
-  }
-  return out;
-}
 
 struct Query {
   Eigen::Vector2d pixel;
@@ -60,40 +39,14 @@ std::vector<Eigen::Matrix2d> mrcal_covariances(const CalibrationResult& result,
                                                const std::vector<View>& views,
                                                const std::vector<Query>& queries,
                                                double* mrcal_rms) {
-  nlohmann::json spec;
-  std::string lensmodel;
-  spec["intrinsics"] = mrcal_intrinsics(result.camera, &lensmodel);
-  spec["lensmodel"] = lensmodel;
-  spec["image_size"] = {result.camera.image_width(), result.camera.image_height()};
-  spec["spacing"] = board.square;
-  spec["board_width"] = board.cols;
-  spec["board_height"] = board.rows;
-  spec["sigma"] = result.pixel_noise_px;
-  for (size_t v = 0; v < views.size(); ++v) {
-    const SE3& T = result.views[v].T_cam_board;
-    const Eigen::Vector3d r = T.rvec(), t = T.translation();
-    spec["frames_rt"].push_back({r.x(), r.y(), r.z(), t.x(), t.y(), t.z()});
-    nlohmann::json points = nlohmann::json::array();
-    for (const auto& q : views[v].image_points) points.push_back({q.x(), q.y()});
-    spec["observations"].push_back(points);
-  }
+  nlohmann::json spec = testing::mrcal_problem(result, board, views);
   for (const Query& q : queries) {
     nlohmann::json query;
     query["pixel"] = {q.pixel.x(), q.pixel.y()};
     query["distance"] = std::isinf(q.distance) ? nlohmann::json(nullptr) : nlohmann::json(q.distance);
     spec["queries"].push_back(query);
   }
-  // One pair of files per test: ctest runs the tests of this file in parallel.
-  const std::string dir = ::testing::TempDir();
-  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  const std::string in = dir + "/mrcal_uncertainty_in_" + test + ".json";
-  const std::string out = dir + "/mrcal_uncertainty_out_" + test + ".json";
-  std::ofstream(in) << spec.dump();
-  const std::string command = std::string(kPython) + " " CAMCALIB_SOURCE_DIR
-                              "/tests/mrcal/mrcal_uncertainty.py " + in + " " + out;
-  EXPECT_EQ(std::system(command.c_str()), 0) << command;
-  std::ifstream file(out);
-  const nlohmann::json answer = nlohmann::json::parse(file);
+  const nlohmann::json answer = testing::run_mrcal_script("mrcal_uncertainty.py", spec);
   *mrcal_rms = answer.at("rms_px").get<double>();
   std::vector<Eigen::Matrix2d> covariances;
   for (const auto& c : answer.at("covariances")) {
@@ -106,16 +59,7 @@ std::vector<Eigen::Matrix2d> mrcal_covariances(const CalibrationResult& result,
 
 void expect_same_as_mrcal(const Camera& truth, const CalibrationOptions& options_in,
                           int num_views, int rows, int cols, double wide_angle = 0.0) {
-  if (!have_mrcal()) {
-    // CI installs python3-mrcal (scripts/install_deps.sh) and sets CAMCALIB_REQUIRE_MRCAL=1
-    // (.ci/run): there the comparison must run.
-    const char* required = std::getenv("CAMCALIB_REQUIRE_MRCAL");
-    if (required != nullptr && std::string(required) == "1") {
-      FAIL() << "python3-mrcal is not installed but CAMCALIB_REQUIRE_MRCAL=1";
-    }
-    GTEST_SKIP() << "python3-mrcal is not installed (scripts/install_deps.sh installs it): "
-                    "the comparison with mrcal is skipped";
-  }
+  CAMCALIB_REQUIRE_MRCAL_OR_SKIP();
   SyntheticOptions board;
   board.num_views = num_views;
   board.rows = rows;
