@@ -107,13 +107,18 @@ double mrcal_objective(const Camera& a, const Camera& b, const Eigen::Matrix3d& 
 TEST(CompareCameras, SameAsMrcalProjectionDiff) {
   CAMCALIB_REQUIRE_MRCAL_OR_SKIP();
   const auto [a, b] = two_calibrations();
-  for (const double distance : {kInfinity, 2.0}) {
-    nlohmann::json spec;
-    spec["models"] = {mrcal_model(a), mrcal_model(b)};
-    spec["gridn_width"] = 60;
-    spec["distance"] = std::isinf(distance) ? nlohmann::json(nullptr) : nlohmann::json(distance);
-    const nlohmann::json answer = testing::run_mrcal_script("mrcal_projection_diff.py", spec);
-    ASSERT_TRUE(answer.is_object());
+  const std::vector<double> distances = {kInfinity, 2.0};
+  nlohmann::json spec;
+  spec["models"] = {mrcal_model(a), mrcal_model(b)};
+  spec["gridn_width"] = 60;
+  for (const double distance : distances) {
+    spec["distances"].push_back(std::isinf(distance) ? nlohmann::json(nullptr) : nlohmann::json(distance));
+  }
+  const nlohmann::json answers = testing::run_mrcal_script("mrcal_projection_diff.py", spec);
+  ASSERT_TRUE(answers.is_object() && answers["runs"].size() == distances.size());
+  for (size_t run = 0; run < distances.size(); ++run) {
+    const double distance = distances[run];
+    const nlohmann::json& answer = answers["runs"][run];
     CompareOptions options;
     options.distance = distance;
     const CameraDifference d = compare_cameras(a, b, options);
@@ -182,15 +187,21 @@ TEST(CompareCameras, WeightedSameAsMrcalProjectionDiffWithUncertainties) {
   // mrcal's problem has every corner: no outlier rejection.
   const Calibration a = calibration(21u, false), b = calibration(22u, false);
   ASSERT_TRUE(a.result.ok() && b.result.ok());
-  for (const double distance : {kInfinity, 2.0}) {
-    nlohmann::json spec;
-    spec["models"] = {testing::mrcal_problem(a.result, a.board, a.views),
-                      testing::mrcal_problem(b.result, b.board, b.views)};
-    spec["gridn_width"] = 60;
-    spec["distance"] = std::isinf(distance) ? nlohmann::json(nullptr) : nlohmann::json(distance);
-    spec["use_uncertainties"] = true;
-    const nlohmann::json answer = testing::run_mrcal_script("mrcal_projection_diff.py", spec);
-    ASSERT_TRUE(answer.is_object() && answer.contains("uncertainties_px"));
+  const std::vector<double> distances = {kInfinity, 2.0};
+  nlohmann::json spec;
+  spec["models"] = {testing::mrcal_problem(a.result, a.board, a.views),
+                    testing::mrcal_problem(b.result, b.board, b.views)};
+  spec["gridn_width"] = 60;
+  spec["use_uncertainties"] = true;
+  for (const double distance : distances) {
+    spec["distances"].push_back(std::isinf(distance) ? nlohmann::json(nullptr) : nlohmann::json(distance));
+  }
+  const nlohmann::json answers = testing::run_mrcal_script("mrcal_projection_diff.py", spec);
+  ASSERT_TRUE(answers.is_object() && answers["runs"].size() == distances.size());
+  for (size_t run = 0; run < distances.size(); ++run) {
+    const double distance = distances[run];
+    const nlohmann::json& answer = answers["runs"][run];
+    ASSERT_TRUE(answer.contains("uncertainties_px"));
     CompareOptions options;
     options.distance = distance;
     const CameraDifference d = compare_calibrations(a.result, b.result, options);
