@@ -1435,7 +1435,9 @@ int run_board(int argc, char** argv) {
 int run_compare(int argc, char** argv) {
   CLI::App app{"Compare calibrations of one camera: the pixel difference of projecting the same "
                "rays through A and B after fitting the rotation between their frames (at "
-               "infinity; a full transform at --distance), as mrcal's projection_diff",
+               "infinity; a full transform at --distance), as mrcal's projection_diff; the fit "
+               "is weighted by the two projection uncertainties when both camcalib JSON files "
+               "carry them at that distance, else made over a central region",
                "calib_app compare"};
   app.formatter(std::make_shared<HelpFormatter>());
   std::vector<std::string> files;

@@ -169,14 +169,15 @@ CameraDifference compare_calibrations(const CalibrationResult& a, const Calibrat
     return projection_uncertainty(r, centre, distance).ok;
   };
   if (known(a) && known(b)) {
-    const auto sigma = [distance](const CalibrationResult& r) {
-      return [&r, distance](const Eigen::Vector2d& q) {
-        const ProjectionUncertainty u = projection_uncertainty(r, q, distance);
+    // (By pointer: a and b outlive the comparison below, which alone calls these.)
+    const auto sigma = [distance](const CalibrationResult* r) {
+      return [r, distance](const Eigen::Vector2d& q) {
+        const ProjectionUncertainty u = projection_uncertainty(*r, q, distance);
         return u.ok ? u.worst_sigma_px : -1.0;
       };
     };
-    options.uncertainty_a = sigma(a);
-    options.uncertainty_b = sigma(b);
+    options.uncertainty_a = sigma(&a);
+    options.uncertainty_b = sigma(&b);
   }
   return compare_cameras(a.camera, b.camera, options);
 }
