@@ -303,6 +303,12 @@ TEST(CompareCameras, HalvesOfOneDataSetDifferLittleAnotherCameraMuch) {
               halves.median_px, sum);
   EXPECT_LT(halves.median_px, 2.0 * sum);
   EXPECT_GT(halves.median_px, 0.2 * sum);
+  // Weighted by the two uncertainties, the same.
+  const CameraDifference weighted = compare_calibrations(a, b);
+  ASSERT_TRUE(weighted.ok && weighted.weighted) << weighted.problem;
+  std::printf("halves, weighted: median %.3f px\n", weighted.median_px);
+  EXPECT_LT(weighted.median_px, 2.0 * sum);
+  EXPECT_GT(weighted.median_px, 0.2 * sum);
   // A different camera: 3% longer focal length, other distortion.
   Camera other = a.camera;
   other.set_param(kFx, 1.03 * other.params()[kFx]);
