@@ -1,9 +1,11 @@
 // Tests of the result files (camcalib/io/result_io.h, docs/formats.md).
 #include "camcalib/io/result_io.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <regex>
 #include <random>
@@ -19,6 +21,7 @@
 #include "camcalib/models/models.h"
 #include "camcalib/version.h"
 #include "support/io_test_util.h"
+#include "support/synthetic.h"
 
 namespace camcalib {
 namespace {
@@ -244,6 +247,71 @@ TEST(ResultIo, JsonRoundTripsBitExactly) {
   EXPECT_EQ(back.camera.params(), r.camera.params());
   EXPECT_EQ(back.camera.image_width(), 640);
   EXPECT_EQ(back.camera.image_height(), 480);
+}
+
+// "projection_uncertainty" reads back as the grid that was written (calib_app compare
+// weights with it); null or absent is no grid; a malformed one is an error naming the key.
+TEST(ResultIo, ProjectionUncertaintyGridReadsBackAndMalformedOnesAreErrors) {
+  testing::SyntheticOptions board;
+  board.num_views = 8;
+  board.noise_px = 0.3;
+  const Camera truth = testing::default_synthetic_camera();
+  CalibrationOptions options;
+  options.image_width = truth.image_width();
+  options.image_height = truth.image_height();
+  const CalibrationResult r = calibrate(testing::make_scene(truth, board).views, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  TempDir tmp;
+  ASSERT_TRUE(write_json(tmp.file("c.json"), r).ok());
+  const CalibrationFile back = read_calibration(tmp.file("c.json"));
+  ASSERT_TRUE(back.ok()) << back.error->to_string();
+  ASSERT_TRUE(back.projection_uncertainty.has_value());
+  const UncertaintyGrid written = projection_uncertainty_grid(r);
+  EXPECT_TRUE(std::isinf(back.projection_uncertainty->distance));
+  EXPECT_EQ(back.projection_uncertainty->step_px, written.step_px);
+  EXPECT_EQ(back.projection_uncertainty->columns, written.columns);
+  EXPECT_EQ(back.projection_uncertainty->rows, written.rows);
+  EXPECT_EQ(back.projection_uncertainty->values_px, written.values_px);
+  const nlohmann::json good = nlohmann::json::parse(read_text(tmp.file("c.json")));
+  const auto read_with = [&](const std::function<void(nlohmann::json&)>& change) {
+    nlohmann::json j = good;
+    change(j);
+    write_text(tmp.file("d.json"), j.dump(2));
+    return read_calibration(tmp.file("d.json"));
+  };
+  for (const bool remove : {false, true}) {  // null, or no key: no grid, the camera all the same
+    const CalibrationFile none = read_with([&](nlohmann::json& j) {
+      if (remove) j.erase("projection_uncertainty"); else j["projection_uncertainty"] = nullptr;
+    });
+    ASSERT_TRUE(none.ok()) << none.error->to_string();
+    EXPECT_FALSE(none.projection_uncertainty.has_value());
+    EXPECT_EQ(none.camera.params(), back.camera.params());
+  }
+  const CalibrationFile at = read_with([](nlohmann::json& j) { j["projection_uncertainty"]["distance"] = 2.5; });
+  ASSERT_TRUE(at.ok());
+  EXPECT_EQ(at.projection_uncertainty->distance, 2.5);
+  const CalibrationFile with_null = read_with([](nlohmann::json& j) { j["projection_uncertainty"]["values_px"][3] = nullptr; });
+  ASSERT_TRUE(with_null.ok());
+  EXPECT_EQ(with_null.projection_uncertainty->values_px[3], -1.0);
+  const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> bad = {
+      {[](nlohmann::json& j) { j["projection_uncertainty"] = 3; }, "is not an object or null"},
+      {[](nlohmann::json& j) { j["projection_uncertainty"].erase("distance"); }, "missing \"distance\""},
+      {[](nlohmann::json& j) { j["projection_uncertainty"]["distance"] = -1.0; }, "\"distance\" is not a positive number"},
+      {[](nlohmann::json& j) { j["projection_uncertainty"]["step_px"] = 0; }, "\"step_px\" is not a whole number"},
+      {[](nlohmann::json& j) { j["projection_uncertainty"]["columns"] = 2.5; }, "\"columns\" is not a whole number"},
+      {[](nlohmann::json& j) { j["projection_uncertainty"].erase("rows"); }, "\"rows\" is not a whole number"},
+      {[](nlohmann::json& j) { j["projection_uncertainty"]["values_px"].erase(0); }, "\"values_px\" is not an array of columns x rows"},
+      {[](nlohmann::json& j) { j["projection_uncertainty"]["values_px"][0] = -0.5; }, "\"values_px\" holds a value that is not a number >= 0"},
+      {[](nlohmann::json& j) { j["projection_uncertainty"]["values_px"][0] = "0.1"; }, "\"values_px\" holds a value that is not a number >= 0"},
+  };
+  for (const auto& [change, message] : bad) {
+    const CalibrationFile broken = read_with(change);
+    ASSERT_FALSE(broken.ok()) << message;
+    EXPECT_NE(broken.error->message.find("\"projection_uncertainty\": " + message), std::string::npos)
+        << broken.error->to_string();
+    EXPECT_GT(broken.error->line, 0) << broken.error->to_string();
+    EXPECT_EQ(broken.error->to_string().find('\n'), std::string::npos);
+  }
 }
 
 TEST(ResultIo, OpenCvYamlReadsBackWithFileStorage) {

@@ -767,14 +767,18 @@ bool uncertainty_grid_from_json(const nlohmann::json& j, const std::string& text
     const auto value = u.find(key);
     if (value == u.end() || !value->is_number_integer() || value->get<long long>() < 1 ||
         value->get<long long>() > 100000) {
-      return fail({"projection_uncertainty", key}, std::string("\"") + key + "\" is not a whole number from 1 to 100000");
+      // (A missing key: the line of "projection_uncertainty".)
+      return fail(value == u.end() ? std::vector<std::string>{"projection_uncertainty"}
+                                   : std::vector<std::string>{"projection_uncertainty", key},
+                  std::string("\"") + key + "\" is not a whole number from 1 to 100000");
     }
     *field = value->get<int>();
   }
   const auto values = u.find("values_px");
   const size_t count = static_cast<size_t>(out.columns) * static_cast<size_t>(out.rows);
   if (values == u.end() || !values->is_array() || values->size() != count) {
-    return fail({"projection_uncertainty", "values_px"},
+    return fail(values == u.end() ? std::vector<std::string>{"projection_uncertainty"}
+                                  : std::vector<std::string>{"projection_uncertainty", "values_px"},
                 "\"values_px\" is not an array of columns x rows = " + std::to_string(count) + " values");
   }
   out.values_px.reserve(count);
