@@ -23,7 +23,7 @@ struct ReprojectionCostAutodiff {
     ceres::QuaternionRotatePoint(q_wxyz, p_board, p_cam);
     for (int i = 0; i < 3; ++i) p_cam[i] += pose[4 + i];
     T pixel[2];
-    PinholeRadtanModel::project(camera, p_cam, pixel);
+    if (!PinholeRadtanModel::project(camera, p_cam, pixel)) return false;
     residuals[0] = pixel[0] - T(p_.x());
     residuals[1] = pixel[1] - T(p_.y());
     return true;
