@@ -1608,6 +1608,12 @@ int run_compare(int argc, char** argv) {
       print_error(files[0] + " and " + files[i] + " cannot be compared: " + d.problem);
       return kExitCalibration;
     }
+    if (!d.converged) {
+      std::cerr << kProgram << ": warning: " << files[0] << " and " << files[i] << ": the fit of the "
+                << (std::isinf(distance) ? "rotation" : "transform") << " stopped after "
+                << compare.max_iterations
+                << " iterations before converging; the differences are from where it stopped\n";
+    }
     fits.push_back(d.weighted ? std::string("fit weighted by both projection uncertainties")
                               : "fit within " + format("%.0f", d.focus_radius_px) +
                                     " px of the centre (" + why_not + ")");

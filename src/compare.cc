@@ -101,7 +101,13 @@ CameraDifference compare_cameras(const Camera& a, const Camera& b, const Compare
         if (!(sigma_a > 0.0) || !(sigma_b > 0.0) || !std::isfinite(weight)) continue;
       }
       problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RayResidual, 1, 6>(new RayResidual(p_a[k], v_b, at_infinity, weight)),
+          // The residual depends only on the direction of R p + t: the fit runs on p / d
+          // and t / d (the same minimum), so that the translation is on the rotation's
+          // scale whatever the distance's units (at d = 500 mm the unscaled fit stopped
+          // 1 px from the minimum at the image centre).
+          new ceres::AutoDiffCostFunction<RayResidual, 1, 6>(new RayResidual(
+              at_infinity ? p_a[k] : Eigen::Vector3d(p_a[k] / options.distance), v_b, at_infinity,
+              weight)),
           new ceres::HuberLoss(std::pow(5.0 * M_PI / 180.0, 2)), rt);
       ++out.fitted_points;
     }
@@ -117,7 +123,7 @@ CameraDifference compare_cameras(const Camera& a, const Camera& b, const Compare
   }
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_QR;
-  solver.max_num_iterations = 200;
+  solver.max_num_iterations = std::max(1, options.max_iterations);
   solver.function_tolerance = 1e-16;
   solver.gradient_tolerance = 1e-20;
   solver.parameter_tolerance = 1e-14;
@@ -128,10 +134,12 @@ CameraDifference compare_cameras(const Camera& a, const Camera& b, const Compare
     out.problem = "the fit of the rotation failed: " + summary.message;
     return out;
   }
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
   double R[9];
   ceres::AngleAxisToRotationMatrix(rt, ceres::ColumnMajorAdapter3x3(R));
   out.R_b_a = Eigen::Map<const Eigen::Matrix3d>(R);
-  out.t_b_a = at_infinity ? Eigen::Vector3d::Zero() : Eigen::Vector3d(rt[3], rt[4], rt[5]);
+  out.t_b_a = at_infinity ? Eigen::Vector3d::Zero()
+                          : Eigen::Vector3d(options.distance * Eigen::Vector3d(rt[3], rt[4], rt[5]));
   out.difference_px.assign(count, -1.0);
   std::vector<double> values;
   for (int i = 0; i < out.rows; ++i) {

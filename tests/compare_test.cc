@@ -378,6 +378,43 @@ TEST(CompareCameras, FailuresSayWhy) {
   EXPECT_NE(none.problem.find("known uncertainty"), std::string::npos) << none.problem;
 }
 
+// With a free translation, |project_B(R d v + t) - q| = |project_B(R v + t / d) - q|: the
+// fitted difference is the same at every finite distance, whatever its units (the fit
+// once stopped short of the minimum at d = 500: median 1.12 px against 0.07 at d = 200).
+TEST(CompareCameras, EveryFiniteDistanceGivesTheSameDifference) {
+  const auto [a, b] = two_calibrations();
+  CompareOptions options;
+  options.distance = 2.0;
+  const CameraDifference reference = compare_cameras(a, b, options);
+  ASSERT_TRUE(reference.ok) << reference.problem;
+  for (const double distance : {0.05, 20.0, 500.0, 5000.0}) {
+    options.distance = distance;
+    const CameraDifference d = compare_cameras(a, b, options);
+    ASSERT_TRUE(d.ok) << d.problem;
+    EXPECT_TRUE(d.converged) << distance;
+    EXPECT_NEAR(d.median_px, reference.median_px, 1e-4) << distance;
+    EXPECT_NEAR(d.max_px, reference.max_px, 1e-3) << distance;
+    EXPECT_NEAR((d.t_b_a / distance - reference.t_b_a / 2.0).norm(), 0.0, 1e-6) << distance;
+  }
+}
+
+// A fit that stops at its iteration limit says so (CameraDifference::converged); one that
+// converges says that too.
+TEST(CompareCameras, AFitStoppedAtItsIterationLimitIsNotConverged) {
+  const auto [a, b] = two_calibrations();
+  for (const double distance : {kInfinity, 2.0}) {
+    CompareOptions options;
+    options.distance = distance;
+    const CameraDifference full = compare_cameras(a, b, options);
+    ASSERT_TRUE(full.ok) << full.problem;
+    EXPECT_TRUE(full.converged) << distance;
+    options.max_iterations = 1;
+    const CameraDifference cut = compare_cameras(a, b, options);
+    ASSERT_TRUE(cut.ok) << cut.problem;
+    EXPECT_FALSE(cut.converged) << distance;
+  }
+}
+
 // The weights decide the fit: uniform weights fit the whole image (not the central
 // region), weights that keep only the centre give the central fit, and a calibration
 // without an uncertainty (no estimate of the pixel noise) falls back on the central region.

@@ -44,6 +44,8 @@ struct CompareOptions {
   /// `distance`. When either is empty, the fit is over the central region, unweighted.
   UncertaintyAt uncertainty_a;
   UncertaintyAt uncertainty_b;
+  /// Iterations of the fit before it gives up (CameraDifference::converged is then false).
+  int max_iterations = 200;
 };
 
 struct CameraDifference {
@@ -66,6 +68,10 @@ struct CameraDifference {
   /// Radius about the image centre of the grid pixels the fit used (px); infinity for the
   /// whole image (weighted without an explicit radius; mrcal's max(width, height) * 100).
   double focus_radius_px = 0.0;
+  /// False when the fit stopped at CompareOptions::max_iterations before converging: the
+  /// differences are then those of where it stopped (an upper bound of the converged ones
+  /// only approximately), and calib_app compare warns.
+  bool converged = true;
 };
 
 /// A and B must have the same, known, image size.

@@ -1309,6 +1309,7 @@ IoStatus write_comparison_json(const std::string& path, const std::vector<std::s
     // focus_radius_px null: the whole image) or "central" (the pixels within
     // focus_radius_px of the centre, unweighted).
     c["fit"] = d.weighted ? "uncertainties" : "central";
+    c["converged"] = d.converged;
     c["focus_radius_px"] = json_number_or_null(d.focus_radius_px);
     c["fitted_points"] = d.fitted_points;
     c["columns"] = d.columns;
