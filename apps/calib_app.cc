@@ -49,6 +49,7 @@
 #include "camcalib/io/undistort_dir.h"
 #include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
+#include "positive.h"
 #include "rig_command.h"
 
 namespace {
@@ -1544,7 +1545,7 @@ int run_compare(int argc, char** argv) {
   app.add_option("--distance", distance, "Points at this distance along the rays (the files' "
                                          "board units) instead of at infinity")
       ->type_name("D")
-      ->check(CLI::PositiveNumber);
+      ->check(camcalib::app::positive_number());
   app.add_option("--output", output, "Write the differences as JSON (docs/formats.md)")->type_name("FILE");
   app.add_option("--report", report_dir, "Write a PNG map of each difference into this directory")
       ->type_name("DIR");

@@ -24,6 +24,7 @@
 #include "camcalib/io/report.h"
 #include "camcalib/rig.h"
 #include "camcalib/version.h"
+#include "positive.h"
 
 namespace camcalib::app {
 
@@ -93,7 +94,7 @@ int run_rig(int argc, char** argv) {
   app.add_option("--images", o.images, "NAME=DIR: a camera's images (reference first)");
   app.add_option("--pattern", o.pattern, "COLSxROWS inner corners, with --images");
   app.add_option("--square", o.square, "Side of a board square (the unit of the translations)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   app.add_option("--model", o.models, "[NAME=]MODEL: lens model per camera, or one for all");
   app.add_option("--image-size", o.sizes, "[NAME=]WxH: image size per camera, or one for all");
   app.add_option("--distortion", o.distortion, "Coefficients to estimate, comma-separated (all cameras)");

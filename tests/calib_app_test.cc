@@ -1712,6 +1712,13 @@ TEST(CalibAppCompare, ErrorsExitWithTheirCodes) {
   ASSERT_EQ(run_app(tmp, args_with({"--corners", kData, "--output", a, "--quiet"}, kDataArgs)).exit_code, 0);
   EXPECT_EQ(run_app(tmp, {"compare", a}).exit_code, 2);  // one file
   EXPECT_EQ(run_app(tmp, {"compare", a, a, "--distance", "-1"}).exit_code, 2);
+  for (const char* distance : {"0", "-5", "nan", "inf", "2m"}) {
+    const RunResult bad_distance = run_app(tmp, {"compare", a, a, "--distance", distance});
+    EXPECT_EQ(bad_distance.exit_code, 2) << distance;
+    EXPECT_THAT(bad_distance.err, HasSubstr(std::string("--distance: must be a positive number, not ") +
+                                            distance)) << distance;
+    EXPECT_THAT(bad_distance.err, Not(HasSubstr("179769"))) << distance;
+  }
   const RunResult missing = run_app(tmp, {"compare", a, tmp.file("none.json")});
   EXPECT_EQ(missing.exit_code, 3);
   EXPECT_THAT(missing.err, HasSubstr("calib_app: error: " + tmp.file("none.json")));
