@@ -589,8 +589,11 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     // board points divided by the rig's unit): none until the joint solve sets the noise.
     out.calibration.camera_frame_covariance.resize(0, 0);
     out.calibration.pixel_noise_px = 0.0;
-    for (const std::string& w : state.alone.warnings) {
-      result.warnings.push_back("camera " + rig.cameras[c].name + ": " + w);
+    // The diagnostics (src/pipeline/diagnostics.cc) ran on the camera alone, before the
+    // joint solve moved its parameters: their numbers are the solo run's, and say so.
+    for (std::string& w : out.calibration.warnings) w = "calibrated alone: " + w;
+    for (const std::string& w : out.calibration.warnings) {
+      result.warnings.push_back("camera " + rig.cameras[c].name + ", " + w);
     }
     if (!state.alone.ok()) {
       return fail(std::move(result), state.alone.status,
