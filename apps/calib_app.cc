@@ -809,7 +809,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
     options->model_given = !flags.model.empty();
   } else {
     return usage_error("--model: '" + flags.model + "' is not a lens model; the models are " +
-                       model_names());
+                       model_names() + ", or auto (the one cross-validation chooses)");
   }
   if (std::string problem = check_distortion_list(options->distortion, model_info(options->model));
       !problem.empty()) {
@@ -1434,10 +1434,15 @@ int run_board(int argc, char** argv) {
     std::cerr << "Run 'calib_app board --help' for the options.\n";
     return kExitUsage;
   }
+  // A usage error after parsing: its line, then where the options are.
+  const auto board_usage = [](const std::string& message) {
+    print_error(message);
+    std::cerr << "Run 'calib_app board --help' for the options.\n";
+    return kExitUsage;
+  };
   cv::Size pattern;
   if (!parse_pattern(pattern_text, &pattern)) {
-    print_error("--pattern '" + pattern_text + "' is not COLSxROWS, each at least 3");
-    return kExitUsage;
+    return board_usage("--pattern '" + pattern_text + "' is not COLSxROWS, each at least 3");
   }
   const int px = static_cast<int>(std::lround(square_mm / 25.4 * dpi));
   const int margin = static_cast<int>(std::lround(margin_squares * px));
@@ -1445,8 +1450,7 @@ int run_board(int argc, char** argv) {
   std::string what;
   if (target == "charuco") {
     if (!(marker_mm > 0.0)) {
-      print_error("--target charuco needs --marker MM, the side of a marker");
-      return kExitUsage;
+      return board_usage("--target charuco needs --marker MM, the side of a marker");
     }
     CharucoBoard board;
     board.squares_x = pattern.width;
@@ -1454,24 +1458,21 @@ int run_board(int argc, char** argv) {
     board.marker = marker_mm / square_mm;
     board.dictionary = dictionary;
     if (const std::optional<std::string> why = check_charuco_board(board)) {
-      print_error("--target charuco: " + *why);
-      return kExitUsage;
+      return board_usage("--target charuco: " + *why);
     }
     picture = draw_charuco_board(board, px, margin);
     what = "ChArUco board of " + std::to_string(pattern.width) + " x " + std::to_string(pattern.height) +
            " squares (" + dictionary + ")";
   } else if (target == "circles" || target == "acircles") {
     if (marker_mm != 0.0) {
-      print_error("--marker goes with --target charuco");
-      return kExitUsage;
+      return board_usage("--marker goes with --target charuco");
     }
     CircleGrid grid;
     grid.cols = pattern.width;
     grid.rows = pattern.height;
     grid.asymmetric = target == "acircles";
     if (const std::optional<std::string> why = check_circle_grid(grid)) {
-      print_error("--target " + target + ": " + *why);
-      return kExitUsage;
+      return board_usage("--target " + target + ": " + *why);
     }
     // The outer circles' centres lie 1 + --margin spacings inside the picture's edge, as a
     // chessboard's outer corners lie one square and the margin inside it.
@@ -1481,17 +1482,15 @@ int run_board(int argc, char** argv) {
            " circles (--target " + target + ")";
   } else {
     if (marker_mm != 0.0) {
-      print_error("--marker goes with --target charuco");
-      return kExitUsage;
+      return board_usage("--marker goes with --target charuco");
     }
     picture = draw_chessboard(pattern, px, margin);
     what = "chessboard of " + std::to_string(pattern.width) + " x " + std::to_string(pattern.height) +
            " inner corners";
   }
   if (picture.empty() || px < 8) {
-    print_error("the board cannot be drawn at " + format("%g", dpi) + " dpi (squares of " +
-                std::to_string(px) + " px; at least 8)");
-    return kExitUsage;
+    return board_usage("the board cannot be drawn at " + format("%g", dpi) + " dpi (squares of " +
+                       std::to_string(px) + " px; at least 8)");
   }
   const IoStatus status = write_board_png(out, picture, dpi);
   if (!status.ok()) {
@@ -1651,7 +1650,14 @@ int run_compare(int argc, char** argv) {
     std::cout << "  " << files[i + 1] << ": median " << format("%.3g", d.median_px) << " px, 95% "
               << format("%.3g", d.p95_px) << " px, max " << format("%.3g", d.max_px)
               << " px; rotation " << format("%.3g", Eigen::AngleAxisd(d.R_b_a).angle() * 180.0 / M_PI)
-              << " deg; " << fits[i] << "\n";
+              << " deg";
+    // At a finite distance the fitted transform has a translation too (board units; at
+    // infinity it has none: a translation does not move a point at infinity).
+    if (!std::isinf(distance)) {
+      std::cout << ", translation " << format("%.3g", d.t_b_a.x()) << " " << format("%.3g", d.t_b_a.y())
+                << " " << format("%.3g", d.t_b_a.z());
+    }
+    std::cout << "; " << fits[i] << "\n";
   }
   if (!output.empty()) std::cout << "Wrote " << output << "\n";
   if (!report_dir.empty()) std::cout << "Wrote the maps into " << report_dir << "\n";

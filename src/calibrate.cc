@@ -470,12 +470,17 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   // --- The valid region against the image ---
   if (options.image_width > 0 && options.image_height > 0 &&
       !result.camera.valid_region_covers_image()) {
+    // One coefficient cannot be "fewer": a lone k1 strong enough to fold over inside the
+    // image needs k2 to bend back, or a wide-angle model.
+    const std::string remedy =
+        coefficients.size() <= 1
+            ? std::string("estimate more coefficients (--distortion k1,k2)")
+            : std::string("estimate fewer coefficients (--distortion, e.g. the first two)");
     result.warnings.push_back(
         std::string("the fitted ") + info.name + " model is valid only up to " +
         format_px(result.camera.max_angle() * 180.0 / M_PI) +
         " degrees from the optical axis, which does not reach the image border: pixels "
-        "beyond it cannot be unprojected or undistorted; estimate fewer coefficients "
-        "(--distortion, e.g. the first two)" +
+        "beyond it cannot be unprojected or undistorted; " + remedy +
         (info.init == InitMethod::kPinholeClosedForm
              ? std::string(", or use a wide-angle model (kb4, ds, eucm)")
              : std::string(": the corners do not reach the image border, and the higher "

@@ -78,6 +78,16 @@ ModelSelection select_model(const std::vector<View>& views, std::vector<ModelCan
       continue;
     }
     c.rms_px = all.rms_px;
+    // A model that cannot unproject the whole image is no calibration of it, however well
+    // it fits the corners (a lone k1 folding over between the corners and the image's
+    // corners): not a candidate when the image size says where the border is.
+    if (all.camera.image_width() > 0 && all.camera.image_height() > 0 &&
+        !all.camera.valid_region_covers_image()) {
+      c.problem = "valid only up to " +
+                  std::to_string(static_cast<int>(std::floor(all.camera.max_angle() * 180.0 / M_PI))) +
+                  " degrees from the axis, short of the image border";
+      continue;
+    }
     double ssr = 0.0;
     int points = 0;
     bool ok = true;

@@ -247,6 +247,17 @@ struct RigSystem {
   std::vector<RigFrameBlocks> frames;  // Per frame, with keep_frames (empty for unused ones).
   std::vector<Eigen::MatrixXd> R;      // Per camera, with per_camera: size x size.
   std::vector<double> frame_leverage;  // Per camera, with per_camera.
+  // With per_camera, for the expected SSR of each camera (rig_noise_variances()): per frame,
+  // H_ff^-1 and each camera's M_c = H_c,fx - H_c,ff G (6 x size, G = H_ff^-1 H_fx: its rows
+  // of the full Hessian carried through the elimination E); and per camera pair
+  // sum_f tr(H_ff^-1 H_c,ff H_ff^-1 H_d,ff).
+  struct FrameCamera {
+    size_t camera = 0;
+    Eigen::Matrix<double, 6, Eigen::Dynamic> M;
+  };
+  std::vector<Eigen::Matrix<double, 6, 6>> frame_inverse;
+  std::vector<std::vector<FrameCamera>> frame_cameras;
+  Eigen::MatrixXd frame_pairs;  // num_cameras x num_cameras.
 };
 
 RigSystem rig_system(const std::vector<CameraState>& cameras,
@@ -255,6 +266,10 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
                      int num_threads, bool keep_frames, bool per_camera = false) {
   RigSystem system;
   if (keep_frames) system.frames.resize(frame_observations.size());
+  if (per_camera) {
+    system.frame_inverse.resize(frame_observations.size());
+    system.frame_cameras.resize(frame_observations.size());
+  }
   const size_t num_cameras = cameras.size();
   struct Partial {
     Eigen::MatrixXd S;
@@ -263,6 +278,7 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
     bool ok = true;
     std::vector<Eigen::MatrixXd> R;
     std::vector<double> frame_leverage;
+    Eigen::MatrixXd frame_pairs;
   };
   const size_t num_frames = frame_observations.size();
   std::vector<Partial> partials((num_frames + detail::kViewsPerChunk - 1) / detail::kViewsPerChunk);
@@ -286,6 +302,8 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
     if (per_camera) {
       partial.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
       partial.frame_leverage.assign(num_cameras, 0.0);
+      partial.frame_pairs.setZero(static_cast<Eigen::Index>(num_cameras),
+                                  static_cast<Eigen::Index>(num_cameras));
     }
     Eigen::MatrixXd H_xf(size, 6);
     Eigen::Matrix<double, 6, Eigen::Dynamic> H_ff_inv_H_fx(6, size);
@@ -392,6 +410,33 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
         R.noalias() += H_ff_inv_H_fx.transpose() * (blocks.H_ff * H_ff_inv_H_fx);
         partial.frame_leverage[blocks.camera] += ldlt.solve(blocks.H_ff).trace();
       }
+      if (per_camera) {
+        std::vector<RigSystem::FrameCamera>& out = system.frame_cameras[f];
+        std::vector<Eigen::Matrix<double, 6, 6>> camera_H_ff;
+        for (const ObservationBlocks& blocks : observation_blocks) {
+          size_t i = 0;
+          while (i < out.size() && out[i].camera != blocks.camera) ++i;
+          if (i == out.size()) {
+            out.push_back({blocks.camera, Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, size)});
+            camera_H_ff.push_back(Eigen::Matrix<double, 6, 6>::Zero());
+          }
+          out[i].M.noalias() -= blocks.H_ff * H_ff_inv_H_fx;
+          for (int a = 0; a < static_cast<int>(blocks.H_ll.rows()); ++a) {
+            out[i].M.col(blocks.rows[static_cast<size_t>(a)]) += blocks.H_lf.row(a).transpose();
+          }
+          camera_H_ff[i] += blocks.H_ff;
+        }
+        const Eigen::Matrix<double, 6, 6> H_ff_inv = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
+        system.frame_inverse[f] = H_ff_inv;
+        for (size_t i = 0; i < out.size(); ++i) {
+          const Eigen::Matrix<double, 6, 6> A = H_ff_inv * camera_H_ff[i];
+          for (size_t j = 0; j < out.size(); ++j) {
+            partial.frame_pairs(static_cast<Eigen::Index>(out[i].camera),
+                                static_cast<Eigen::Index>(out[j].camera)) +=
+                (A * H_ff_inv * camera_H_ff[j]).trace();
+          }
+        }
+      }
     }
   });
   system.S.setZero(size, size);
@@ -399,6 +444,8 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
   if (per_camera) {
     system.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
     system.frame_leverage.assign(num_cameras, 0.0);
+    system.frame_pairs.setZero(static_cast<Eigen::Index>(num_cameras),
+                               static_cast<Eigen::Index>(num_cameras));
   }
   for (const Partial& partial : partials) {
     if (!partial.ok) return system;
@@ -409,9 +456,68 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
       system.R[c] += partial.R[c];
       system.frame_leverage[c] += partial.frame_leverage[c];
     }
+    if (per_camera && partial.frame_pairs.size() > 0) system.frame_pairs += partial.frame_pairs;
   }
   system.ok = system.S.allFinite() && system.b.allFinite() && std::isfinite(system.ssr);
   return system;
+}
+
+// Each camera's noise variance sigma_c^2 from the residuals of the unweighted fit, unbiased
+// when the cameras' noise differs. The residuals are r = (I - P) e, P = J H^-1 J^T, with
+// e's covariance sum_d sigma_d^2 D_d (D_d: camera d's rows), so
+//   E[SSR_c] = sum_d T_cd sigma_d^2,
+//   T_cd = [c = d] (2 N_c - 2 tr(H^-1 H_c)) + tr(H^-1 H_d H^-1 H_c),
+// H_c = J_c^T J_c the normal matrix of camera c's residuals in all the unknowns (frames
+// too). With the frames eliminated, H^-1 = E S^-1 E^T + F (F the frames' blocks H_ff^-1), and
+//   tr(H^-1 H_d H^-1 H_c) = tr(S^-1 R_d S^-1 R_c) + 2 sum_f tr(H_ff^-1 M_c,f S^-1 M_d,f^T)
+//                           + sum_f tr(H_ff^-1 H_d,ff H_ff^-1 H_c,ff)
+// (rig_system's R_c, M_c,f and frame_pairs). Over d, T_cd adds up to 2 N_c - tr(H^-1 H_c),
+// the per-camera shares of the degrees of freedom: equal noise gives SSR_c / dof_c back in
+// expectation. False when the system is singular or a variance is not positive.
+bool rig_noise_variances(const RigSystem& system, const Eigen::MatrixXd& S_inv,
+                         const std::vector<double>& leverage, const std::vector<int>& points,
+                         const std::vector<double>& ssr, std::vector<double>* variances) {
+  const Eigen::Index C = static_cast<Eigen::Index>(points.size());
+  if (system.frame_pairs.rows() != C || system.R.size() != points.size()) return false;
+  Eigen::MatrixXd T = system.frame_pairs;
+  const Eigen::Index size = S_inv.rows();
+  std::vector<Eigen::MatrixXd> S_inv_R(points.size());
+  for (Eigen::Index c = 0; c < C; ++c) {
+    T(c, c) += 2.0 * points[static_cast<size_t>(c)] - 2.0 * leverage[static_cast<size_t>(c)];
+    if (size > 0) S_inv_R[static_cast<size_t>(c)] = S_inv * system.R[static_cast<size_t>(c)];
+  }
+  if (size > 0) {
+    for (Eigen::Index c = 0; c < C; ++c) {
+      for (Eigen::Index d = 0; d < C; ++d) {
+        // tr(A B) = sum(A .* B^T).
+        T(c, d) += S_inv_R[static_cast<size_t>(d)]
+                       .cwiseProduct(S_inv_R[static_cast<size_t>(c)].transpose())
+                       .sum();
+      }
+    }
+    Eigen::Matrix<double, Eigen::Dynamic, 6> S_inv_Mt;
+    for (size_t f = 0; f < system.frame_cameras.size(); ++f) {
+      const auto& entries = system.frame_cameras[f];
+      for (size_t j = 0; j < entries.size(); ++j) {
+        S_inv_Mt.noalias() = S_inv * entries[j].M.transpose();  // size x 6
+        for (size_t i = 0; i < entries.size(); ++i) {
+          const Eigen::Matrix<double, 6, 6> MSM = entries[i].M * S_inv_Mt;
+          T(static_cast<Eigen::Index>(entries[i].camera), static_cast<Eigen::Index>(entries[j].camera)) +=
+              2.0 * (system.frame_inverse[f] * MSM).trace();
+        }
+      }
+    }
+  }
+  Eigen::VectorXd b(C);
+  for (Eigen::Index c = 0; c < C; ++c) b[c] = ssr[static_cast<size_t>(c)];
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(T);
+  if (!T.allFinite() || !lu.isInvertible()) return false;
+  const Eigen::VectorXd x = lu.solve(b);
+  for (Eigen::Index c = 0; c < C; ++c) {
+    if (!(x[c] > 0.0) || !std::isfinite(x[c])) return false;
+  }
+  variances->assign(x.data(), x.data() + C);
+  return true;
 }
 
 // S^-1 after Jacobi scaling, as for one camera (detail::invert_jacobi_scaled); false when S
@@ -427,26 +533,36 @@ bool invert(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse, int* weakest) {
 // detail::gauss_newton_polish does for one camera: each step solves the reduced system and
 // back-substitutes the frame poses. Stops at the minimum as the tolerances define it (a
 // relative step below `parameter_tolerance`, or a predicted decrease of the sum of squares
-// below `function_tolerance` of it) and returns true, with `*iterations` the steps taken; false, with every camera, pose
-// and frame as it was, if a step fails to lower the cost, the system is singular (Ceres'
-// damped steps are the way on from there) or `max_iterations` do not reach the minimum.
+// below `function_tolerance` of it) and returns true, with `*iterations` the steps taken;
+// false if a step fails to lower the cost, the system is singular (Ceres' damped steps are
+// the way on from there) or `max_iterations` do not reach the minimum, with every camera,
+// pose and frame at the last point evaluated whose cost did not rise (a step that raised
+// it, or one not evaluated, undone).
 bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observations,
                       const RigObservations& rig, int size, const CalibrationOptions& solver,
                       std::vector<CameraState>* cameras, std::vector<SE3>* T_ref_board,
                       int* iterations) {
-  std::vector<CameraParams> start_params;
-  std::vector<SE3> start_T_cam_ref;
-  for (const CameraState& camera : *cameras) {
-    start_params.push_back(camera.params);
-    start_T_cam_ref.push_back(camera.T_cam_ref);
-  }
-  const std::vector<SE3> start_T_ref_board = *T_ref_board;
+  // The last point whose cost was evaluated and did not rise: where giving up returns to,
+  // so that Ceres goes on from the lowest cost reached, not from the start.
+  std::vector<CameraParams> kept_params;
+  std::vector<SE3> kept_T_cam_ref;
+  std::vector<SE3> kept_T_ref_board;
+  const auto keep = [&] {
+    kept_params.clear();
+    kept_T_cam_ref.clear();
+    for (const CameraState& camera : *cameras) {
+      kept_params.push_back(camera.params);
+      kept_T_cam_ref.push_back(camera.T_cam_ref);
+    }
+    kept_T_ref_board = *T_ref_board;
+  };
+  keep();
   const auto give_up = [&] {
     for (size_t c = 0; c < cameras->size(); ++c) {
-      (*cameras)[c].params = start_params[c];
-      (*cameras)[c].T_cam_ref = start_T_cam_ref[c];
+      (*cameras)[c].params = kept_params[c];
+      (*cameras)[c].T_cam_ref = kept_T_cam_ref[c];
     }
-    *T_ref_board = start_T_ref_board;
+    *T_ref_board = kept_T_ref_board;
     return false;
   };
   double previous_ssr = std::numeric_limits<double>::infinity();
@@ -455,6 +571,7 @@ bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observa
     RigSystem system = rig_system(*cameras, frame_observations, *T_ref_board, rig, size,
                                   solver.num_threads, true);
     if (!system.ok || !(system.ssr <= previous_ssr * (1.0 + 1e-12))) return give_up();
+    keep();  // The cost did not rise: the point to come back to.
     Eigen::MatrixXd inverse;
     int weakest = -1;
     if (!invert(system.S, &inverse, &weakest)) return give_up();
@@ -1140,7 +1257,8 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
                               "deviations cannot be estimated and are reported as 0");
   }
   // The cameras' pixel noise differs (other sensors, lenses, detections): each camera's
-  // sigma_c^2 = SSR_c / dof_c from its own residuals, dof_c = 2 N_c - tr(H^-1 H_c) its share
+  // sigma_c^2 from the expected SSRs (rig_noise_variances(); first SSR_c / dof_c, exact
+  // for equal noise), dof_c = 2 N_c - tr(H^-1 H_c) its share
   // of the degrees of freedom (the leverage of its residuals; the shares add up to 2N - p,
   // and with equal sigmas this is the pooled SSR / (2N - p)). With the frames eliminated,
   // tr(H^-1 H_c) = tr(S^-1 R_c) + sum_f tr(H_ff^-1 H_c,ff) (rig_system). The fit is
@@ -1153,15 +1271,27 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   std::vector<double> camera_sigma2(num_cameras, sigma2);
   if (dof > 0) {
     bool own = true;
+    std::vector<double> leverage(num_cameras, 0.0);
     for (size_t c = 0; c < num_cameras && own; ++c) {
-      const double leverage =
+      leverage[c] =
           (covariance_size > 0 ? inverse.cwiseProduct(system.R[c].transpose()).sum() : 0.0) +
           system.frame_leverage[c];
-      const double camera_dof = 2.0 * camera_points[c] - leverage;
+      const double camera_dof = 2.0 * camera_points[c] - leverage[c];
       own = camera_dof > 0.0 && std::isfinite(camera_dof);
       if (own) camera_sigma2[c] = camera_ssr[c] / camera_dof;
     }
     if (!own) std::fill(camera_sigma2.begin(), camera_sigma2.end(), sigma2);
+    // SSR_c / dof_c is unbiased only when the noise is the same in every camera: the fit is
+    // unweighted, so a noisier camera's errors pull the shared parameters (frame poses,
+    // T_cam_ref) and leave residuals in the others. The unbiased estimate solves
+    // E[SSR_c] = sum_d T_cd sigma_d^2 (rig_noise_variances()); it is taken when every
+    // variance comes out positive (else the per-camera shares above stand).
+    if (own && num_cameras > 1) {
+      std::vector<double> solved;
+      if (rig_noise_variances(system, inverse, leverage, camera_points, camera_ssr, &solved)) {
+        camera_sigma2 = solved;
+      }
+    }
   }
   Eigen::MatrixXd covariance = Eigen::MatrixXd::Zero(covariance_size, covariance_size);
   if (covariance_size > 0) {

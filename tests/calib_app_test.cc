@@ -32,6 +32,7 @@ namespace camcalib {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using ::testing::StartsWith;
@@ -1658,6 +1659,9 @@ TEST(CalibAppCompare, AgainstItselfIsZeroWithJsonAndMap) {
   const Json k = Json::parse(read_text(out));
   ASSERT_EQ(k["comparisons"].size(), 2u);
   EXPECT_EQ(number(k["distance"]), 500.0);
+  // The fitted transform's translation is printed at a finite distance (none at infinity).
+  EXPECT_THAT(two.out, HasSubstr("deg, translation "));
+  EXPECT_THAT(run.out, Not(HasSubstr("translation")));
   EXPECT_GT(number(k["comparisons"][1]["max_px"]), 0.01);
 }
 
@@ -1761,6 +1765,11 @@ TEST(CalibAppModelAuto, ChoosesAPinholeModelForTheSampleAndWritesTheTable) {
   }
   EXPECT_EQ(chosen, 1);
   EXPECT_EQ(run_app(tmp, args_with({"--corners", kData, "--model", "auto", "--distortion", "k1"}, kDataArgs)).exit_code, 2);
+  // An unknown model's message lists auto with the models.
+  const RunResult unknown = run_app(tmp, {"--corners", kData, "--model", "nonsense"});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_THAT(unknown.err, AllOf(HasSubstr("'nonsense' is not a lens model"), HasSubstr("kb4"),
+                                 HasSubstr("or auto")));
 }
 
 }  // namespace

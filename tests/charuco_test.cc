@@ -304,13 +304,20 @@ TEST(charuco, CalibAppBoardWritesPrintablePictures) {
                              tmp.path().string());
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_THAT(run.out, HasSubstr("squares of 25.4 mm (300 px at 300 dpi), "));
+  const std::string bad = tmp.file("bad.png");
   for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
            {"board", "--pattern", "9x6"},
-           {"board", "--target", "charuco", "--pattern", "11x8", "--out", chess},
-           {"board", "--pattern", "2x6", "--out", chess},
-           {"board", "--pattern", "9x6", "--marker", "3", "--out", chess}}) {
+           {"board", "--target", "charuco", "--pattern", "11x8", "--out", bad},
+           {"board", "--pattern", "2x6", "--out", bad},
+           {"board", "--pattern", "9x6", "--marker", "3", "--out", bad},
+           {"board", "--pattern", "9x6", "--dpi", "10", "--square", "5", "--out", bad}}) {
     run = testing::run_program(CALIB_APP_PATH, args, tmp.path().string());
     EXPECT_EQ(run.exit_code, 2) << run.err;
+    // One line saying what is wrong, then where the options are; nothing written.
+    EXPECT_THAT(run.err, ::testing::StartsWith("calib_app: error: ")) << run.err;
+    EXPECT_THAT(run.err, ::testing::EndsWith("Run 'calib_app board --help' for the options.\n"))
+        << run.err;
+    EXPECT_FALSE(std::filesystem::exists(bad)) << args[2];
   }
 }
 

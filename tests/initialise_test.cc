@@ -14,6 +14,17 @@
 namespace camcalib {
 namespace {
 
+// The views an initialisation scores: spread over the whole set, not its first ones (23
+// views sampled 12 at a time reach view 21, where a stride of 23 / 12 = 1 stopped at 11).
+TEST(SpreadSample, CoversTheWholeRange) {
+  EXPECT_EQ(detail::spread_sample(23, 12),
+            (std::vector<size_t>{0, 1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21}));
+  EXPECT_EQ(detail::spread_sample(5, 12), (std::vector<size_t>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(detail::spread_sample(40, 4), (std::vector<size_t>{0, 10, 20, 30}));
+  EXPECT_TRUE(detail::spread_sample(0, 12).empty());
+  EXPECT_TRUE(detail::spread_sample(7, 0).empty());
+}
+
 // A ds camera valid to 125 degrees from the axis, on 1024 x 768 (render_calibration_test's
 // 190-degree camera).
 Camera wide_camera() {

@@ -17,8 +17,9 @@ namespace {
 void print_table(const ModelSelection& s) {
   for (size_t i = 0; i < s.candidates.size(); ++i) {
     const ModelCandidate& c = s.candidates[i];
-    std::printf("  %-34s %s cv %.4f px, fit %.4f px%s\n", c.name.c_str(), c.ok ? "ok" : "--",
-                c.cv_rms_px, c.rms_px, static_cast<int>(i) == s.chosen ? "  <- chosen" : "");
+    std::printf("  %-34s %s cv %.4f px, fit %.4f px%s%s\n", c.name.c_str(), c.ok ? "ok" : "--",
+                c.cv_rms_px, c.rms_px, static_cast<int>(i) == s.chosen ? "  <- chosen" : "",
+                c.ok ? "" : ("  (" + c.problem + ")").c_str());
   }
 }
 
@@ -72,6 +73,18 @@ TEST(ModelSelection, OpenCvSampleGetsAPinholeModel) {
   print_table(s);
   ASSERT_TRUE(s.ok) << s.problem;
   EXPECT_EQ(s.candidates[s.chosen].options.model, CameraModel::kPinholeRadtan);
+  // k1 alone fits the corners (RMS 0.2 px) but folds over at 48 degrees, before the image's
+  // corners (the board never reaches them): no calibration of the image, not a candidate.
+  // The chosen one unprojects the whole image.
+  EXPECT_EQ(s.candidates[0].name, "pinhole-radtan k1");
+  EXPECT_FALSE(s.candidates[0].ok);
+  EXPECT_NE(s.candidates[0].problem.find("short of the image border"), std::string::npos)
+      << s.candidates[0].problem;
+  EXPECT_TRUE(calibrate(dir.views, s.candidates[s.chosen].options).camera.valid_region_covers_image());
+  // Without the image size there is no border to check: k1 is scored, and chosen.
+  const ModelSelection unsized = select_model(dir.views, default_model_candidates(CalibrationOptions{}));
+  ASSERT_TRUE(unsized.ok) << unsized.problem;
+  EXPECT_TRUE(unsized.candidates[0].ok) << unsized.candidates[0].problem;
 }
 
 // The held-out views are scored over all their points: a gross outlier in one view counts

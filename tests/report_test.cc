@@ -113,6 +113,13 @@ TEST(Report, HtmlEscapesNamesAndFlagsViews) {
   const CalibrationResult result = calibrated(scene, 1280, 960, false);
   ASSERT_TRUE(result.ok()) << result.message;
   EXPECT_EQ(flagged_views(result), std::vector<int>{2});
+  // view_rms.png: the flagged view's bar is red, as its title says, and no other bar is
+  // (bars from x = 200, 22 px a row from y = 70, the middle of the row 11 px down).
+  const cv::Mat bars = draw_view_rms(result);
+  for (int i = 0; i < 5; ++i) {
+    const cv::Vec3b pixel = bars.at<cv::Vec3b>(70 + 22 * i + 11, 202);
+    EXPECT_EQ(pixel == cv::Vec3b(40, 40, 220), i == 2) << "view " << i << ": " << pixel;
+  }
   const std::string html = report_html(scene.views, result, ReportOptions{}, {"residuals.png"});
   EXPECT_NE(html.find("&lt;b&gt;&amp;&quot;one&quot;.txt"), std::string::npos);
   EXPECT_EQ(html.find("<b>&"), std::string::npos);

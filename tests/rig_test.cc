@@ -344,18 +344,23 @@ TEST(RigTest, CamerasCarryTheRigsNoiseAndNoSoloUncertainty) {
   const SyntheticRig rig = stereo(so);
   const RigResult result = calibrate_rig(rig.noisy, rig_options(rig));
   ASSERT_TRUE(result.ok()) << result.message;
-  // Each camera's sigma_c^2 = SSR_c / dof_c from the joint solve, the dof_c adding up to
-  // 2 N - p.
-  double dof = 0.0;
+  // Each camera's sigma_c^2 from the joint solve. The expected SSRs add up to
+  // sum_c sigma_c^2 dof_c, the dof_c adding up to 2 N - p: the pooled SSR / (2N - p) is a
+  // weighted mean of the sigma_c^2, between the smallest and the largest.
+  double ssr = 0.0, low = 1e300, high = 0.0;
   for (const RigCameraResult& camera : result.cameras) {
     const CalibrationResult& c = camera.calibration;
     EXPECT_GT(c.pixel_noise_px, 0.2) << camera.name;
     EXPECT_LT(c.pixel_noise_px, 0.4) << camera.name;
     EXPECT_EQ(c.camera_frame_covariance.size(), 0) << camera.name;
     EXPECT_FALSE(projection_uncertainty(c, Eigen::Vector2d(c.camera.params()[kCx], c.camera.params()[kCy]), 1000.0).ok) << camera.name;
-    dof += c.rms_px * c.rms_px * c.num_points / (c.pixel_noise_px * c.pixel_noise_px);
+    ssr += c.rms_px * c.rms_px * c.num_points;
+    low = std::min(low, c.pixel_noise_px * c.pixel_noise_px);
+    high = std::max(high, c.pixel_noise_px * c.pixel_noise_px);
   }
-  EXPECT_NEAR(dof, 2.0 * result.num_points - result.num_free_parameters, 1e-6 * dof);
+  const double pooled = ssr / (2.0 * result.num_points - result.num_free_parameters);
+  EXPECT_GE(pooled, low * (1.0 - 1e-9));
+  EXPECT_LE(pooled, high * (1.0 + 1e-9));
   const CalibrationResult alone = calibrate(rig.noisy.cameras[1].views, rig_options(rig).cameras[1]);
   ASSERT_TRUE(alone.ok());
   EXPECT_GT(alone.camera_frame_covariance.size(), 0);
@@ -550,6 +555,45 @@ TEST(RigTest, ExtrinsicStandardDeviationsMatchMonteCarloSpread) {
       camera_pooled += ratio / 4.0;
     }
     EXPECT_NEAR(camera_pooled, 1.0, 0.1) << "camera " << c;
+  }
+}
+
+// Each camera's pixel_noise_px^2 is an unbiased estimate of its noise variance also when
+// the noise differs: 0.2 and 1 px, small boards and few frames (where the noisier camera's
+// pull on the shared frame poses shows most). Over 300 draws the mean of sigma_c^2 is within
+// 4% of the truth (its spread is 12% a draw for camera 0, 0.7% for the mean of 300). The
+// simpler SSR_c / dof_c put camera 0's at 1.35 times its truth here.
+TEST(RigTest, UnequalNoiseIsEstimatedWithoutBias) {
+  SyntheticRigOptions so;
+  so.num_frames = 8;
+  so.rows = 5;
+  so.cols = 6;
+  const SyntheticRig rig = stereo(so);
+  RigOptions options = rig_options(rig);
+  for (auto& camera : options.cameras) camera.reject_outliers = false;
+  const int draws = 300;
+  std::mt19937_64 rng(4242);
+  const double noise_px[] = {0.2, 1.0};
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  double mean_variance[2] = {0.0, 0.0};
+  for (int draw = 0; draw < draws; ++draw) {
+    RigObservations noisy = rig.clean;
+    for (size_t c = 0; c < noisy.cameras.size(); ++c) {
+      for (auto& view : noisy.cameras[c].views) {
+        for (auto& p : view.image_points) p += noise_px[c] * Eigen::Vector2d(gauss(rng), gauss(rng));
+      }
+    }
+    const RigResult result = calibrate_rig(noisy, options);
+    ASSERT_TRUE(result.ok()) << result.message;
+    for (size_t c = 0; c < 2; ++c) {
+      const double s = result.cameras[c].calibration.pixel_noise_px;
+      mean_variance[c] += s * s / draws;
+    }
+  }
+  for (int c = 0; c < 2; ++c) {
+    const double truth = noise_px[c] * noise_px[c];
+    EXPECT_NEAR(mean_variance[c] / truth, 1.0, 0.04)
+        << "camera " << c << ": mean sigma^2 " << mean_variance[c] << ", truth " << truth;
   }
 }
 

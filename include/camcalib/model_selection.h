@@ -42,8 +42,9 @@ std::vector<ModelCandidate> default_model_candidates(const CalibrationOptions& b
 /// candidate with the fewest coefficients whose cv_rms_px is within `tolerance` (relative)
 /// of the best (between equally many coefficients, the lower cv_rms_px when lower by more
 /// than 1 / sqrt(2 x points), the noise of an RMS; else the first in the list). The held-out views
-/// are scored over all their points, without outlier rejection. Not ok when no candidate
-/// could be scored.
+/// are scored over all their points, without outlier rejection. When the options give the
+/// image size, a candidate whose valid region (fitted on all views) does not cover the image
+/// is not ok (Camera::valid_region_covers_image()). Not ok when no candidate could be scored.
 ModelSelection select_model(const std::vector<View>& views, std::vector<ModelCandidate> candidates,
                             int folds = 5, double tolerance = 0.05);
 

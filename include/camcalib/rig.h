@@ -72,9 +72,10 @@ struct RigCameraResult {
   /// The camera as calibrate() reports one, from the joint solve: parameters, their
   /// standard deviations and covariance (the frame poses and the other cameras' parameters
   /// eliminated), per-view residuals and RMS, views' T_cam_board = T_cam_ref * T_ref_board,
-  /// pixel_noise_px this camera's own sigma in the joint solve (SSR_c / dof_c, its share of
-  /// the degrees of freedom; the covariance takes each camera's residuals with its own
-  /// sigma, docs/method.md "Rigs"). camera_frame_covariance is
+  /// pixel_noise_px this camera's own sigma in the joint solve (unbiased also when the
+  /// cameras' noise differs: the expected SSR of each camera solved for every sigma; the
+  /// covariance takes each camera's residuals with its own sigma, docs/method.md "Rigs").
+  /// camera_frame_covariance is
   /// empty: projection_uncertainty() is not available for a rig camera (not ok).
   CalibrationResult calibration;
   /// Reference camera to this camera: p_cam = T_cam_ref * p_ref; translation in board units.

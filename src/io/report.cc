@@ -33,6 +33,7 @@ const cv::Scalar kBlack(0, 0, 0);
 const cv::Scalar kGrey(160, 160, 160);
 const cv::Scalar kLightGrey(225, 225, 225);
 const cv::Scalar kRed(40, 40, 220);
+const cv::Scalar kBarBlue(190, 140, 90);  // BGR: a steel blue, for bars that are not flagged
 const cv::Scalar kGreen(60, 180, 60);
 const cv::Scalar kMagenta(200, 40, 200);
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
@@ -377,7 +378,6 @@ cv::Mat draw_view_rms(const CalibrationResult& result, PictureText* text_out) {
   const int row = 22, top = 70, left = 200, width = 480;
   Canvas c(top + row * std::max(n, 1) + 50, left + width + 140, text_out);
   const std::vector<int> flagged = flagged_views(result);
-  const std::vector<cv::Scalar> colours = view_colours(result);
   std::vector<double> used_rms;
   for (const ViewResult& v : result.views) {
     if (v.used) used_rms.push_back(v.rms_px);
@@ -420,8 +420,10 @@ cv::Mat draw_view_rms(const CalibrationResult& result, PictureText* text_out) {
     }
     const bool bad = std::find(flagged.begin(), flagged.end(), i) != flagged.end();
     const cv::Point2d end = axes.to_px(v.rms_px, 0);
+    // Red only for the flagged views, as the title says: the views' own colours (other
+    // pictures' legends) include reds, so the other bars are one neutral blue.
     cv::rectangle(c.img, cv::Point(left, y + 4), cv::Point(int(end.x), y + row - 4),
-                  bad ? kRed : colours[i], cv::FILLED);
+                  bad ? kRed : kBarBlue, cv::FILLED);
     std::string value = fmt("%.3f", v.rms_px);
     if (v.num_outliers > 0) value += " (" + std::to_string(v.num_outliers) + " x)";
     if (bad) value += " !";

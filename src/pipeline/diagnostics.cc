@@ -384,8 +384,7 @@ std::string linearity_warning(const std::vector<View>& views, const CalibrationR
   }
   if (used.empty()) return {};
   std::vector<UsableView> sample;
-  const size_t stride = std::max<size_t>(1, used.size() / kLinearityViews);
-  for (size_t i = 0; i < used.size() && sample.size() < kLinearityViews; i += stride) {
+  for (const size_t i : spread_sample(used.size(), kLinearityViews)) {
     const size_t v = used[i];
     UsableView u_view;
     u_view.index = static_cast<int>(v);
@@ -456,11 +455,18 @@ std::string linearity_warning(const std::vector<View>& views, const CalibrationR
   for (int a = 0; a < m; ++a) {
     if (std::abs(u[a]) > 0.3 * u.cwiseAbs().maxCoeff()) names.push_back(camera.param_name(free[a]));
   }
+  // Each side in words: a multiple of the predicted rise, none at all (the cost falls: the
+  // one-step re-fit found lower ground), or no bound (the model's valid region ends there).
+  const auto side_words = [](double r) -> std::string {
+    if (!std::isfinite(r)) return "without bound";
+    if (!(r > 0.0)) return "not at all";
+    return fmt("%.2g times what the linearisation predicts", r);
+  };
   return "the standard deviations of " + join(names) +
          " are a linearisation that does not hold here: one standard deviation along their "
-         "least determined combination changes the cost by " + fmt("%.2g", low) + " and " +
-         (std::isfinite(high) ? fmt("%.2g", high) : std::string("an unbounded amount")) +
-         " times what it predicts (a curved or lopsided valley of the cost), so their actual "
+         "least determined combination raises the cost on one side " + side_words(low) +
+         " and on the other " + side_words(high) +
+         " (a curved or lopsided valley of the cost), so their actual "
          "uncertainty is not the one reported and can be much larger on one side; estimate "
          "fewer coefficients for standard deviations that mean what they say";
 }

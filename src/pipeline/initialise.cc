@@ -190,13 +190,6 @@ std::vector<double> focal_scores(ModelParams camera, double ratio,
   return scores;
 }
 
-// At most `count` indices of [0, n), evenly spread.
-std::vector<size_t> spread_sample(size_t n, size_t count) {
-  std::vector<size_t> sample;
-  const size_t step = std::max<size_t>(1, n / count);
-  for (size_t v = 0; v < n && sample.size() < count; v += step) sample.push_back(v);
-  return sample;
-}
 
 InitialCamera focal_search(const std::vector<View>& views, const CalibrationOptions& options,
                            std::vector<UsableView>* usable) {

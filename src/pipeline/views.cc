@@ -76,6 +76,17 @@ int count_above(const ModelParams& camera, const std::vector<UsableView>& usable
   return n;
 }
 
+std::vector<size_t> spread_sample(size_t n, size_t count) {
+  std::vector<size_t> sample;
+  if (count == 0) return sample;
+  const size_t m = std::min(n, count);
+  for (size_t i = 0; i < m; ++i) {
+    // i * n / count in long double: exact for any n and count a view set can have.
+    sample.push_back(static_cast<size_t>(static_cast<long double>(i) * n / m));
+  }
+  return sample;
+}
+
 std::string view_label(const View& view, size_t index) {
   return view.name.empty() ? "view " + std::to_string(index) : "view " + view.name;
 }

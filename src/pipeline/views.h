@@ -54,6 +54,10 @@ int count_above(const ModelParams& camera, const std::vector<UsableView>& usable
 /// "view NAME" or "view 3".
 std::string view_label(const View& view, size_t index);
 
+/// min(n, count) indices of [0, n), increasing and spread over the whole range:
+/// floor(i n / count) (the first and, for count >= 2, nearly the last index).
+std::vector<size_t> spread_sample(size_t n, size_t count);
+
 /// Views are shared out among threads in chunks of this many, fixed whatever the number of
 /// threads: sums kept per chunk and added in chunk order give the same bits with any
 /// number of threads.
