@@ -290,6 +290,11 @@ TEST(Diagnostics, EucmOnTheLeftSampleSaysAlphaIsAtItsBound) {
   EXPECT_THAT(warnings, HasSubstr("the eucm model's alpha = "));
   EXPECT_THAT(warnings, HasSubstr("at the upper bound 1 of its valid range [0, 1]"));
   EXPECT_THAT(warnings, Not(HasSubstr("the detections there look wrong")));
+  // The bound's warning says the standard deviations do not hold; no linearity warning
+  // with numbers from a profile across the bound.
+  EXPECT_THAT(warnings, HasSubstr("the standard deviations (a linearisation about a minimum "
+                                  "inside the range) do not hold"));
+  EXPECT_THAT(warnings, Not(HasSubstr("linearisation that does not hold")));
   std::printf("alpha %.9f, %d outliers\n%s", result.camera.params()[result.camera.param_index("alpha")],
               result.num_outliers, warnings.c_str());
 }

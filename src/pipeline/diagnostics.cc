@@ -72,7 +72,8 @@ std::vector<std::string> bound_warnings(const CalibrationResult& result) {
                   " is at the " + side + " bound " + fmt("%g", bound) + " of its valid range [" +
                   end(range.lower) + ", " + end(range.upper) + "]: the model cannot bend further "
                   "to fit this lens, so the fit (and any outliers it rejects) reflects the model, "
-                  "not the data; try another lens model (" + join(others) + ")");
+                  "not the data, and the standard deviations (a linearisation about a minimum "
+                  "inside the range) do not hold; try another lens model (" + join(others) + ")");
   }
   return out;
 }
@@ -462,10 +463,14 @@ std::string linearity_warning(const std::vector<View>& views, const CalibrationR
     if (!(r > 0.0)) return "not at all";
     return fmt("%.2g times what the linearisation predicts", r);
   };
+  const std::string sides =
+      low > 0.0 && std::isfinite(high)
+          ? "by " + fmt("%.2g", low) + " and " + fmt("%.2g", high) +
+                " times what the linearisation predicts on its two sides"
+          : "on one side " + side_words(low) + " and on the other " + side_words(high);
   return "the standard deviations of " + join(names) +
          " are a linearisation that does not hold here: one standard deviation along their "
-         "least determined combination raises the cost on one side " + side_words(low) +
-         " and on the other " + side_words(high) +
+         "least determined combination raises the cost " + sides +
          " (a curved or lopsided valley of the cost), so their actual "
          "uncertainty is not the one reported and can be much larger on one side; estimate "
          "fewer coefficients for standard deviations that mean what they say";
@@ -485,8 +490,13 @@ void add_diagnostics(const std::vector<View>& views, const Eigen::MatrixXd& redu
   for (std::string& line : determination_warnings(*result, reduced_S, basis)) {
     result->warnings.push_back(std::move(line));
   }
-  if (std::string line = linearity_warning(views, *result, basis); !line.empty()) {
-    result->warnings.push_back(std::move(line));
+  // At a bound the minimum is no stationary point: the bound's warning says the standard
+  // deviations do not hold, and a profile of the cost there (flat on one side, leaving the
+  // valid range on the other) would only say it again in numbers that mislead.
+  if (bounds.empty()) {
+    if (std::string line = linearity_warning(views, *result, basis); !line.empty()) {
+      result->warnings.push_back(std::move(line));
+    }
   }
   for (std::string& line : coverage_warnings(views, *result)) {
     result->warnings.push_back(std::move(line));
