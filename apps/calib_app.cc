@@ -130,6 +130,11 @@ struct AppOptions {
   std::optional<CharucoBoard> charuco;
   // --target circles / acircles: the grid (--pattern circles per row x rows).
   std::optional<CircleGrid> circles;
+  // --circle-radius (spacings): given, and its value. With a circle grid (or given with
+  // --corners), the centres are corrected for the centroid bias of circles of this radius
+  // (circle_correction, 0: not corrected).
+  double circle_radius = 0.2;
+  double circle_correction = 0.0;
   std::string save_corners_dir;
   std::string report_dir;
   double square = 1.0;
@@ -314,7 +319,12 @@ std::optional<std::string> parse_target(const CalibrateFlags& flags, const Given
       return "--target " + flags.target + ": " + *why;
     }
     options->circles = grid;
+    options->circle_correction = options->circle_radius;
     return std::nullopt;
+  }
+  if (given("--circle-radius")) {
+    return std::string("--circle-radius goes with --target circles or acircles (or with "
+                       "--corners holding circle centres)");
   }
   if (flags.target != "charuco") {
     for (const char* flag : {"--marker", "--dictionary"}) {
@@ -398,6 +408,16 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
                   "(smaller than it)")
       ->type_name("SIZE")
       ->group(input);
+  app->add_option("--circle-radius", options->circle_radius,
+                  "With --target circles or acircles: the circles' radius in spacings (0.2, "
+                  "as OpenCV's pattern generator and calib_app board draw them); the centres "
+                  "are corrected for the shift of a blob's centroid under perspective and "
+                  "distortion; 0 keeps them as detected. With --corners: the corner files "
+                  "hold the centres of circles of this radius, to be corrected")
+      ->type_name("SPACINGS")
+      ->capture_default_str()
+      ->group(input)
+      ->check(CLI::Range(0.0, 0.49));
   app->add_option("--dictionary", flags->dictionary,
                   "With --target charuco: the markers' cv::aruco dictionary")
       ->type_name("DICT_...")
@@ -772,6 +792,7 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                              "--marker", "--dictionary"}) {
       if (given(flag)) return usage_error(std::string(flag) + " goes with --images DIR");
     }
+    if (given("--circle-radius")) options->circle_correction = options->circle_radius;
   } else if (flags.pattern.empty()) {
     return usage_error("--images needs the chessboard's inner corners: give --pattern COLSxROWS "
                        "(e.g. 9x6 for a board of 10 x 7 squares)");
@@ -926,6 +947,7 @@ struct InputViews {
   std::vector<DetectedCorners> corners;  // Parallel to views.
   std::vector<std::string> image_files;  // Parallel to views.
   std::string detection;                 // One line for the summary.
+  std::string correction;                // One line: a circle grid's centres corrected.
   int num_images = 0;                    // Images looked at.
   int num_without_board = 0;             // Readable images without a board of the pattern.
   // The board's inner corners per row and per column; 0 when unknown (point-format files).
@@ -1076,9 +1098,13 @@ InputViews load_image_views(const AppOptions& options) {
          << " circle grids of " << options.pattern.width << " x " << options.pattern.height
          << " circles in " << input.corners.size() << " of " << found.num_images << " images, "
          << format("%.2f s", found.seconds)
-         << " (centres are the blobs' centroids, which perspective and distortion shift from "
-            "the circles' centres, by more the larger the circles: the standard deviations do "
-            "not include that bias: docs/calib_app.md, \"Circle grids\")";
+         << (options.circle_correction > 0.0
+                 ? std::string("")
+                 : std::string(" (centres are the blobs' centroids, which perspective and "
+                               "distortion shift from the circles' centres, by more the larger "
+                               "the circles; not corrected, --circle-radius 0: the standard "
+                               "deviations do not include that bias: docs/calib_app.md, "
+                               "\"Circle grids\")"));
     input.detection = line.str();
     return input;
   }
@@ -1176,6 +1202,7 @@ void print_summary(const AppOptions& options, const InputViews& input,
           << "\n";
     }
   }
+  if (!input.correction.empty()) out << input.correction << "\n";
   out << "Board: "
       << (options.circles ? std::string(options.circles->asymmetric ? "asymmetric" : "symmetric") +
                                 " circle grid of " + std::to_string(options.pattern.width) +
@@ -1652,10 +1679,13 @@ int run_compare(int argc, char** argv) {
               << " px; rotation " << format("%.3g", Eigen::AngleAxisd(d.R_b_a).angle() * 180.0 / M_PI)
               << " deg";
     // At a finite distance the fitted transform has a translation too (board units; at
-    // infinity it has none: a translation does not move a point at infinity).
+    // infinity it has none: a translation does not move a point at infinity). Unweighted,
+    // the fit sees only t / d, so t grows with the distance: a by-product of the fit, not
+    // an offset between the cameras.
     if (!std::isinf(distance)) {
       std::cout << ", translation " << format("%.3g", d.t_b_a.x()) << " " << format("%.3g", d.t_b_a.y())
-                << " " << format("%.3g", d.t_b_a.z());
+                << " " << format("%.3g", d.t_b_a.z()) << " board units"
+                << (d.weighted ? "" : " (scales with --distance)");
     }
     std::cout << "; " << fits[i] << "\n";
   }
@@ -1795,7 +1825,7 @@ int run(int argc, char** argv) {
         if (c.ok) {
           std::cout << format("cv %8.4f px", c.cv_rms_px) << format("   fit %8.4f px", c.rms_px);
         } else {
-          std::cout << "failed: " << c.problem;
+          std::cout << (c.excluded ? "out: " : "failed: ") << c.problem;
         }
         if (static_cast<int>(i) == selection.chosen) std::cout << "   <- chosen";
         std::cout << "\n";
@@ -1809,7 +1839,26 @@ int run(int argc, char** argv) {
     }
   }
 
-  const CalibrationResult result = calibrate(input.views, calibration);
+  // A circle grid's centres corrected for the centroid bias (calibrate_circle_grid()): the
+  // residuals, the summary and the report are of the corrected centres, the corner files
+  // (--save-corners, written above) of the detected ones.
+  CalibrationResult result;
+  if (options.circle_correction > 0.0) {
+    CircleCalibration corrected =
+        calibrate_circle_grid(input.views, calibration, options.circle_correction * options.square);
+    result = std::move(corrected.result);
+    if (corrected.rounds > 0) {
+      input.views = std::move(corrected.views);
+      input.correction =
+          "Circle centres: corrected for the shift of the blobs' centroids from the centres "
+          "(circles of radius " + format("%g", options.circle_correction) + " spacings, " +
+          std::to_string(corrected.rounds) + " rounds): by " +
+          format("%.3f", corrected.rms_offset_px) + " px RMS, at most " +
+          format("%.3f", corrected.max_offset_px) + " px (--circle-radius 0 keeps them as detected)";
+    }
+  } else {
+    result = calibrate(input.views, calibration);
+  }
   if (!options.quiet) {
     for (const std::string& w : result.warnings) std::cerr << kProgram << ": warning: " << w << "\n";
   }
@@ -1827,6 +1876,7 @@ int run(int argc, char** argv) {
     board.cols = input.board_cols;
     board.rows = input.board_rows;
     if (options.square_given) board.square = options.square;
+    if (!input.correction.empty()) board.circle_radius = options.circle_correction;
     file_options.board = board;
     file_options.calibration = calibration;
     file_options.model_selection = model_selection;
@@ -1849,6 +1899,7 @@ int run(int argc, char** argv) {
                                                        : "the images in " + options.images_source) +
                            ", board squares of " + format("%g", options.square) + " units.");
     if (!input.detection.empty()) report.notes.push_back(input.detection);
+    if (!input.correction.empty()) report.notes.push_back(input.correction);
     for (const IoError& w : input.warnings) report.notes.push_back("Skipped: " + w.to_string());
     if (input.pattern_warning) report.notes.push_back("Warning: " + input.pattern_warning->to_string());
     const IoStatus written = write_report(options.report_dir, input.views, result, report);

@@ -100,12 +100,14 @@ void add(Stats* stats, const std::vector<Eigen::Vector2d>& detected,
   }
 }
 
-void print_row(cv::Size size, const std::string& name, const Stats& stats) {
+// `extra`: more columns, already formatted ("| 0.0123 ").
+void print_row(cv::Size size, const std::string& name, const Stats& stats,
+               const std::string& extra = "") {
   const double n = std::max(1, stats.corners);
-  std::printf("| %d x %d | %s | %d of %d | %.3f | %.4f | %.4f | %.3f |\n", size.width,
+  std::printf("| %d x %d | %s | %d of %d | %.3f | %.4f | %.4f | %.3f %s|\n", size.width,
               size.height, name.c_str(), stats.found, stats.tried,
               stats.seconds / std::max(1, stats.tried), std::sqrt(stats.ssr / n),
-              (stats.sum / n).norm(), stats.worst);
+              (stats.sum / n).norm(), stats.worst, extra.c_str());
   std::fflush(stdout);
 }
 
@@ -143,8 +145,8 @@ bool run_mrgingham(const std::vector<std::string>& files, int gridn,
 // the chessboard's 4 poses at each resolution; detect_circle_grid() and check_detection()
 // against the projections of the circles' centres.
 int run_circles(const std::vector<cv::Size>& sizes) {
-  std::printf("| resolution | grid | grids | s per image | RMS px | bias px | max px |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
+  std::printf("| resolution | grid | grids | s per image | RMS px | bias px | max px | corrected RMS px | corrected max px |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
   for (const cv::Size& size : sizes) {
     testing::RenderOptions render_options;
     render_options.supersample = size.area() > 4'000'000 ? 1 : 2;
@@ -169,6 +171,9 @@ int run_circles(const std::vector<cv::Size>& sizes) {
       picture.convertTo(texture, CV_32FC1, (render_options.light - render_options.dark) / 255.0,
                         render_options.dark);
       Stats stats;
+      // The centres less their centroid offsets at the true camera and pose: what
+      // calibrate_circle_grid() converges to, with the detector's own error left.
+      double corrected_ssr = 0.0, corrected_worst = 0.0;
       bool warm = false;
       for (const SE3& T : make_poses(geometry)) {
         const cv::Mat image = renderer.render(T, geometry, 1, &texture).image;
@@ -208,10 +213,19 @@ int run_circles(const std::vector<cv::Size>& sizes) {
           stats.sum += e;
           stats.worst = std::max(stats.worst, e.norm());
           ++stats.corners;
+          const int r = static_cast<int>(k) / grid.cols, col = static_cast<int>(k) % grid.cols;
+          Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+          circle_centroid_offset(camera, T, circle_grid_point(grid, r, col), grid.radius, &offset);
+          const double c = (e - offset).norm();
+          corrected_ssr += c * c;
+          corrected_worst = std::max(corrected_worst, c);
         }
       }
+      char extra[64];
+      std::snprintf(extra, sizeof extra, "| %.4f | %.3f ",
+                    std::sqrt(corrected_ssr / std::max(1, stats.corners)), corrected_worst);
       print_row(size, std::string(circle_grid_name(grid)) + " " + std::to_string(grid.cols) + "x" +
-                          std::to_string(grid.rows), stats);
+                          std::to_string(grid.rows), stats, extra);
     }
   }
   return 0;

@@ -471,20 +471,31 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   if (options.image_width > 0 && options.image_height > 0 &&
       !result.camera.valid_region_covers_image()) {
     // One coefficient cannot be "fewer": a lone k1 strong enough to fold over inside the
-    // image needs k2 to bend back, or a wide-angle model.
-    const std::string remedy =
-        coefficients.size() <= 1
-            ? std::string("estimate more coefficients (--distortion k1,k2)")
-            : std::string("estimate fewer coefficients (--distortion, e.g. the first two)");
+    // image needs k2 to bend back. More than one: the highest ones, not held by data where
+    // the corners do not reach, are the likely cause.
+    const std::vector<std::string> names = info.coefficient_names();
+    const auto first = [&](size_t count) {
+      std::string list;
+      for (size_t i = 0; i < std::min(count, names.size()); ++i) list += (i ? "," : "") + names[i];
+      return list;
+    };
+    std::string remedy;
+    if (coefficients.size() <= 1) {
+      remedy = "estimate more coefficients (--distortion " + first(2) + ")";
+    } else {
+      remedy = "estimate fewer coefficients (--distortion " + first(coefficients.size() > 2 ? 2 : 1) +
+               ")" +
+               (info.init == InitMethod::kPinholeClosedForm
+                    ? std::string("")
+                    : std::string(": the corners do not reach the image border, and the "
+                                  "higher coefficients are not held there by data"));
+    }
+    if (info.init == InitMethod::kPinholeClosedForm) remedy += ", or use a wide-angle model (kb4, ds, eucm)";
     result.warnings.push_back(
         std::string("the fitted ") + info.name + " model is valid only up to " +
         format_px(result.camera.max_angle() * 180.0 / M_PI) +
         " degrees from the optical axis, which does not reach the image border: pixels "
-        "beyond it cannot be unprojected or undistorted; " + remedy +
-        (info.init == InitMethod::kPinholeClosedForm
-             ? std::string(", or use a wide-angle model (kb4, ds, eucm)")
-             : std::string(": the corners do not reach the image border, and the higher "
-                           "coefficients are not held there by data")));
+        "beyond it cannot be unprojected or undistorted; " + remedy);
   }
 
   if (!redundancy.empty()) result.warnings.push_back(redundancy);

@@ -83,6 +83,7 @@ ModelSelection select_model(const std::vector<View>& views, std::vector<ModelCan
     // corners): not a candidate when the image size says where the border is.
     if (all.camera.image_width() > 0 && all.camera.image_height() > 0 &&
         !all.camera.valid_region_covers_image()) {
+      c.excluded = true;
       c.problem = "valid only up to " +
                   std::to_string(static_cast<int>(std::floor(all.camera.max_angle() * 180.0 / M_PI))) +
                   " degrees from the axis, short of the image border";

@@ -537,7 +537,7 @@ bool invert(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse, int* weakest) {
 // false if a step fails to lower the cost, the system is singular (Ceres' damped steps are
 // the way on from there) or `max_iterations` do not reach the minimum, with every camera,
 // pose and frame at the last point evaluated whose cost did not rise (a step that raised
-// it, or one not evaluated, undone).
+// it, or one not evaluated, undone) and `*iterations` the steps that led there.
 bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observations,
                       const RigObservations& rig, int size, const CalibrationOptions& solver,
                       std::vector<CameraState>* cameras, std::vector<SE3>* T_ref_board,
@@ -547,6 +547,7 @@ bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observa
   std::vector<CameraParams> kept_params;
   std::vector<SE3> kept_T_cam_ref;
   std::vector<SE3> kept_T_ref_board;
+  int kept_steps = 0;
   const auto keep = [&] {
     kept_params.clear();
     kept_T_cam_ref.clear();
@@ -563,6 +564,7 @@ bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observa
       (*cameras)[c].T_cam_ref = kept_T_cam_ref[c];
     }
     *T_ref_board = kept_T_ref_board;
+    *iterations = kept_steps;
     return false;
   };
   double previous_ssr = std::numeric_limits<double>::infinity();
@@ -572,6 +574,7 @@ bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observa
                                   solver.num_threads, true);
     if (!system.ok || !(system.ssr <= previous_ssr * (1.0 + 1e-12))) return give_up();
     keep();  // The cost did not rise: the point to come back to.
+    kept_steps = iteration;
     Eigen::MatrixXd inverse;
     int weakest = -1;
     if (!invert(system.S, &inverse, &weakest)) return give_up();
@@ -989,8 +992,9 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   // The joint least-squares fit on the current inliers. The start (each camera alone, the
   // poses averaged) is next to the minimum: Gauss-Newton on the reduced system reaches it
   // in a few steps, each one pass over the frames.
-  // Ceres (Levenberg-Marquardt, damped) from the same start where Gauss-Newton fails (a step
-  // that does not lower the cost, or a singular system such as a ds camera at xi = 0).
+  // Ceres (Levenberg-Marquardt, damped) where Gauss-Newton fails (a step that does not lower
+  // the cost, or a singular system such as a ds camera at xi = 0), from the last point whose
+  // cost did not rise (its steps counted in the iterations).
   std::string solver_message;
   const auto solve = [&] {
     int gauss_newton_iterations = 0;
@@ -1002,6 +1006,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
                        std::to_string(gauss_newton_iterations) + " steps";
       return;
     }
+    result.iterations += gauss_newton_iterations;
     load_blocks();
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options, &problem, &summary);

@@ -1661,6 +1661,7 @@ TEST(CalibAppCompare, AgainstItselfIsZeroWithJsonAndMap) {
   EXPECT_EQ(number(k["distance"]), 500.0);
   // The fitted transform's translation is printed at a finite distance (none at infinity).
   EXPECT_THAT(two.out, HasSubstr("deg, translation "));
+  EXPECT_THAT(two.out, HasSubstr(" board units (scales with --distance); fit within"));
   EXPECT_THAT(run.out, Not(HasSubstr("translation")));
   EXPECT_GT(number(k["comparisons"][1]["max_px"]), 0.01);
 }

@@ -41,6 +41,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 constexpr int kWidth = 640, kHeight = 480;
 constexpr int kPx = 64;            // Texels per spacing.
@@ -116,6 +117,7 @@ SE3 pose_at(const Camera& camera, const CircleGrid& g, Eigen::Vector2d pixel, do
 
 struct RenderedGrid {
   cv::Mat image;
+  SE3 T;  // The grid's pose (board units: spacings).
   std::vector<Eigen::Vector2d> centres;    // Projections of the circles' centres, grid order.
   std::vector<Eigen::Vector2d> centroids;  // Centroids of the circles' true images.
 };
@@ -181,6 +183,7 @@ std::vector<RenderedGrid> render_views(const CircleGrid& g, unsigned seed) {
                           tilts[v][0], tilts[v][1], tilts[v][2]);
     RenderedGrid view;
     view.image = renderer().render(T, geometry, seed + static_cast<unsigned>(v), &texture).image;
+    view.T = T;
     for (int r = 0; r < g.rows; ++r) {
       for (int k = 0; k < g.cols; ++k) {
         const Eigen::Vector2d b = circle_grid_point(g, r, k);
@@ -352,6 +355,106 @@ TEST(circles, CentresAreAccurateAndTheirBiasIsTheCentroids) {
   }
 }
 
+// circle_centroid_offset() is the centroid of the disc's image: against this test's own
+// integration (a 24 x 24 grid with central differences) on every rendered circle, and
+// zero where symmetry says so (a disc facing a distortion-free pinhole camera, centred on
+// its axis, images as a circle about the centre's projection).
+TEST(circles, CentroidOffsetIsTheDiscImagesCentroid) {
+  const Camera truth = truth_camera();
+  double worst = 0.0, largest = 0.0;
+  for (const bool asymmetric : {true, false}) {
+    const CircleGrid g = asymmetric ? asymmetric_grid() : symmetric_grid();
+    const std::vector<RenderedGrid>& views = asymmetric ? asymmetric_views() : symmetric_views();
+    for (const RenderedGrid& view : views) {
+      for (int r = 0; r < g.rows; ++r) {
+        for (int k = 0; k < g.cols; ++k) {
+          const size_t i = static_cast<size_t>(r * g.cols + k);
+          Eigen::Vector2d offset;
+          ASSERT_TRUE(circle_centroid_offset(truth, view.T, circle_grid_point(g, r, k), g.radius, &offset));
+          const Eigen::Vector2d expected = view.centroids[i] - view.centres[i];
+          worst = std::max(worst, (offset - expected).norm());
+          largest = std::max(largest, expected.norm());
+        }
+      }
+    }
+  }
+  std::printf("offsets up to %.4f px; largest disagreement with the test's integration %.2g px\n",
+              largest, worst);
+  EXPECT_GT(largest, 0.05);  // The bias is there to be corrected...
+  EXPECT_LT(worst, 2e-3);    // ...and both integrations agree on it (the grid's own error).
+  CameraParams pinhole = truth.params();
+  pinhole.tail(pinhole.size() - kNumCommonParams).setZero();
+  const Camera ideal(truth.model(), pinhole, kWidth, kHeight);
+  Eigen::Vector2d offset;
+  ASSERT_TRUE(circle_centroid_offset(ideal, SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 10)),
+                                     Eigen::Vector2d::Zero(), 0.3, &offset));
+  EXPECT_LT(offset.norm(), 1e-12);
+  // Off the axis and tilted it is not zero; a disc that reaches behind the camera fails.
+  const SE3 tilted(Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY())), Eigen::Vector3d(1, 0, 5));
+  ASSERT_TRUE(circle_centroid_offset(ideal, tilted, Eigen::Vector2d::Zero(), 0.3, &offset));
+  EXPECT_GT(offset.norm(), 1e-3);
+  const Eigen::Vector2d untouched(7.0, 7.0);
+  offset = untouched;
+  // Turned by 80 degrees at 0.1 from the camera: the disc's edge reaches 0.2 behind it.
+  const SE3 edge_on(Eigen::Quaterniond(Eigen::AngleAxisd(80.0 * M_PI / 180.0, Eigen::Vector3d::UnitY())),
+                    Eigen::Vector3d(0, 0, 0.1));
+  EXPECT_FALSE(circle_centroid_offset(ideal, edge_on, Eigen::Vector2d::Zero(), 0.3, &offset));
+  EXPECT_FALSE(circle_centroid_offset(ideal, tilted, Eigen::Vector2d::Zero(), -1.0, &offset));
+  EXPECT_EQ(offset, untouched);
+}
+
+// With the bias taken out by calibrate_circle_grid(), the centres are as close to the
+// projections of the circles' centres as the detector is to the true centroids (0.016 and
+// 0.012 px RMS above), against 0.028 and 0.066 px as detected, and every parameter is
+// within 3 standard deviations of the truth. (Here the camera as detected is as close: the
+// smooth bias is mostly absorbed by the distortion and the poses, the sums of the squared
+// errors in standard deviations 9.4 and 9.1 as detected, 9.2 and 11 corrected, all as
+// noise of 9 parameters would give.)
+TEST(circles, CorrectedCentresAreTheCircleCentres) {
+  const Camera truth = truth_camera();
+  for (const bool asymmetric : {true, false}) {
+    const CircleGrid g = asymmetric ? asymmetric_grid() : symmetric_grid();
+    const std::vector<RenderedGrid>& rendered = asymmetric ? asymmetric_views() : symmetric_views();
+    std::vector<View> views;
+    const Accuracy detected = measure(g, rendered, &views);
+    ASSERT_EQ(views.size(), static_cast<std::size_t>(kViews));
+    CalibrationOptions options;
+    options.image_width = kWidth;
+    options.image_height = kHeight;
+    options.num_threads = 1;
+    const CalibrationResult plain = calibrate(views, options);
+    const CircleCalibration corrected = calibrate_circle_grid(views, options, g.radius);
+    ASSERT_TRUE(plain.ok() && corrected.result.ok()) << corrected.result.message;
+    EXPECT_EQ(corrected.rounds, 2);
+    double ssr = 0.0;
+    int n = 0;
+    for (size_t v = 0; v < views.size(); ++v) {
+      for (size_t k = 0; k < views[v].image_points.size(); ++k) {
+        ssr += (corrected.views[v].image_points[k] - rendered[v].centres[k]).squaredNorm();
+        ++n;
+      }
+    }
+    const double rms = std::sqrt(ssr / n);
+    double plain_chi2 = 0.0, corrected_chi2 = 0.0;
+    const CalibrationResult& fit = corrected.result;
+    for (int i = 0; i < fit.camera.params().size(); ++i) {
+      if (!(fit.std_dev[i] > 0.0)) continue;
+      const double e = (fit.camera.params()[i] - truth.params()[i]) / fit.std_dev[i];
+      const double e_plain = (plain.camera.params()[i] - truth.params()[i]) / plain.std_dev[i];
+      corrected_chi2 += e * e;
+      plain_chi2 += e_plain * e_plain;
+      EXPECT_LE(std::abs(e), 3.0) << circle_grid_name(g) << " parameter " << i;
+    }
+    std::printf("%s: corrected - centre RMS %.4f px (detected %.4f, detector alone %.4f); "
+                "offsets RMS %.4f max %.4f px; sum of squared errors in sigmas %.2f (as "
+                "detected %.2f)\n",
+                circle_grid_name(g), rms, detected.rms, detected.centroid_rms,
+                corrected.rms_offset_px, corrected.max_offset_px, corrected_chi2, plain_chi2);
+    EXPECT_LT(rms, detected.centroid_rms * 1.25) << circle_grid_name(g);
+    EXPECT_LT(rms, 0.7 * detected.rms) << circle_grid_name(g);
+  }
+}
+
 // From the detected centres to the camera: every estimated parameter within 4 standard
 // deviations of the truth, for each grid alone.
 TEST(circles, CalibrationFromDetectedCentresMatchesTheTruth) {
@@ -432,15 +535,36 @@ TEST(circles, CalibAppCalibratesAndItsCornerFilesReadBack) {
     } else {
       EXPECT_EQ(text.rfind("5,7\n", 0), 0u) << text;
     }
+    // The centres were corrected for the centroid bias (by default: circles of 0.2
+    // spacings, as these are drawn), and the files say so; the corner files hold them as
+    // detected, and read back with --circle-radius to the same calibration.
+    EXPECT_THAT(run.out, HasSubstr("Circle centres: corrected for the shift of the blobs' "
+                                   "centroids from the centres (circles of radius 0.2 spacings, "
+                                   "2 rounds): by "));
+    EXPECT_THAT(run.out, Not(HasSubstr("not corrected")));
     run = testing::run_program(CALIB_APP_PATH,
                                {"--corners", saved, "--square", "0.02", "--image-size", "640x480",
-                                "--threads", "1", "--output", tmp.file("b.json")},
+                                "--threads", "1", "--circle-radius", "0.2", "--output", tmp.file("b.json")},
                                tmp.path().string());
     ASSERT_EQ(run.exit_code, 0) << run.err;
     const nlohmann::json a = nlohmann::json::parse(testing::read_text(tmp.file("a.json")));
     const nlohmann::json b = nlohmann::json::parse(testing::read_text(tmp.file("b.json")));
     EXPECT_EQ(without_run_details(a), without_run_details(b));
+    EXPECT_EQ(a["board"]["circle_radius"].get<double>(), 0.2);
     EXPECT_NEAR(a["intrinsics"]["fx"].get<double>(), 520.0, 1.0);
+    // --circle-radius 0: as detected, said in the detection line, not in the file; a
+    // different calibration (the residuals are the uncorrected centres').
+    run = testing::run_program(
+        CALIB_APP_PATH,
+        {"--images", images, "--target", target, "--pattern", pattern, "--square", "0.02",
+         "--threads", "1", "--circle-radius", "0", "--output", tmp.file("c.json")},
+        tmp.path().string());
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_THAT(run.out, HasSubstr("not corrected, --circle-radius 0"));
+    EXPECT_THAT(run.out, Not(HasSubstr("Circle centres: corrected")));
+    const nlohmann::json c = nlohmann::json::parse(testing::read_text(tmp.file("c.json")));
+    EXPECT_FALSE(c["board"].contains("circle_radius"));
+    EXPECT_NE(a["intrinsics"]["fx"].get<double>(), c["intrinsics"]["fx"].get<double>());
   }
 }
 
@@ -507,6 +631,9 @@ TEST(circles, CalibAppErrorPaths) {
   for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
            {"--images", images, "--target", "acircles", "--pattern", "4x11", "--marker", "0.5"},
            {"--images", images, "--target", "acircles", "--pattern", "4x11", "--detector", "sb"},
+           {"--images", images, "--target", "acircles", "--pattern", "4x11", "--circle-radius", "0.5"},
+           {"--images", images, "--target", "acircles", "--pattern", "4x11", "--circle-radius", "-0.1"},
+           {"--images", images, "--pattern", "9x6", "--circle-radius", "0.2"},  // a chessboard
            {"--images", images, "--target", "acircles", "--pattern", "2x11"},
            {"--images", images, "--target", "acircle", "--pattern", "4x11"},
            {"--corners", images, "--target", "acircles"}}) {

@@ -299,5 +299,36 @@ TEST(Diagnostics, EucmOnTheLeftSampleSaysAlphaIsAtItsBound) {
               result.num_outliers, warnings.c_str());
 }
 
+// A valid region that stops short of the image border is a warning whose remedy fits the
+// case: on OpenCV's sample (whose boards never reach the image corners) k1 alone folds at
+// 48 degrees and needs k2 to bend back; kb4's four coefficients fold at 41, and the higher
+// ones are the cause; k1, k2 reach the border and say nothing.
+TEST(Diagnostics, AValidRegionShortOfTheImageSaysWhatToEstimate) {
+  CalibrationOptions options;
+  options.image_width = 640;
+  options.image_height = 480;
+  const std::vector<View> views = testing::left_sample_views(25.0);
+  options.coefficients = std::vector<std::string>{"k1"};
+  CalibrationResult r = calibrate(views, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_FALSE(r.camera.valid_region_covers_image());
+  EXPECT_THAT(all_warnings(r), AllOf(HasSubstr("pinhole-radtan model is valid only up to 4"),
+                                     HasSubstr("estimate more coefficients (--distortion k1,k2), "
+                                               "or use a wide-angle model")));
+  options.coefficients = std::vector<std::string>{"k1", "k2"};
+  r = calibrate(views, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_TRUE(r.camera.valid_region_covers_image());
+  EXPECT_THAT(all_warnings(r), Not(HasSubstr("valid only up to")));
+  options.coefficients.reset();
+  options.model = CameraModel::kKb4;
+  r = calibrate(views, options);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_THAT(all_warnings(r), AllOf(HasSubstr("kb4 model is valid only up to 4"),
+                                     HasSubstr("estimate fewer coefficients (--distortion k1,k2): "
+                                               "the corners do not reach the image border")));
+  EXPECT_THAT(all_warnings(r), Not(HasSubstr("wide-angle model")));
+}
+
 }  // namespace
 }  // namespace camcalib

@@ -78,6 +78,8 @@ TEST(ModelSelection, OpenCvSampleGetsAPinholeModel) {
   // The chosen one unprojects the whole image.
   EXPECT_EQ(s.candidates[0].name, "pinhole-radtan k1");
   EXPECT_FALSE(s.candidates[0].ok);
+  EXPECT_TRUE(s.candidates[0].excluded);
+  EXPECT_FALSE(s.candidates[s.chosen].excluded);
   EXPECT_NE(s.candidates[0].problem.find("short of the image border"), std::string::npos)
       << s.candidates[0].problem;
   EXPECT_TRUE(calibrate(dir.views, s.candidates[s.chosen].options).camera.valid_region_covers_image());
@@ -85,6 +87,7 @@ TEST(ModelSelection, OpenCvSampleGetsAPinholeModel) {
   const ModelSelection unsized = select_model(dir.views, default_model_candidates(CalibrationOptions{}));
   ASSERT_TRUE(unsized.ok) << unsized.problem;
   EXPECT_TRUE(unsized.candidates[0].ok) << unsized.candidates[0].problem;
+  EXPECT_EQ(unsized.chosen, 0);
 }
 
 // The held-out views are scored over all their points: a gross outlier in one view counts

@@ -19,6 +19,8 @@ struct ModelCandidate {
   int num_coefficients = 0;     ///< The model's estimated coefficients (simplicity order).
   bool ok = false;              ///< Every fold calibrated and scored.
   std::string problem;          ///< Why not ok.
+  /// Calibrated (and rms_px set) but out: its valid region does not reach the image border.
+  bool excluded = false;
   /// RMS per point of the held-out views (all points: no outlier rejection), each refitted
   /// with its pose only, over all folds.
   double cv_rms_px = 0.0;

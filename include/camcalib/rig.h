@@ -73,7 +73,9 @@ struct RigCameraResult {
   /// standard deviations and covariance (the frame poses and the other cameras' parameters
   /// eliminated), per-view residuals and RMS, views' T_cam_board = T_cam_ref * T_ref_board,
   /// pixel_noise_px this camera's own sigma in the joint solve (unbiased also when the
-  /// cameras' noise differs: the expected SSR of each camera solved for every sigma; the
+  /// cameras' noise differs: the expected SSR of each camera solved for every sigma, when
+  /// every solved variance is positive; else SSR_c / dof_c, its share of the degrees of
+  /// freedom; the
   /// covariance takes each camera's residuals with its own sigma, docs/method.md "Rigs").
   /// camera_frame_covariance is
   /// empty: projection_uncertainty() is not available for a rig camera (not ok).

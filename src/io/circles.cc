@@ -215,4 +215,75 @@ cv::Mat draw_circle_grid(const CircleGrid& grid, int px_per_spacing, int margin_
   return picture;
 }
 
+bool circle_centroid_offset(const Camera& camera, const SE3& T_cam_board,
+                            const Eigen::Vector2d& centre, double radius,
+                            Eigen::Vector2d* offset) {
+  if (!(radius > 0.0) || !std::isfinite(radius)) return false;
+  const Eigen::Matrix3d R = T_cam_board.rotation();
+  Eigen::Vector2d centre_pixel;
+  if (!camera.project(T_cam_board * Eigen::Vector3d(centre.x(), centre.y(), 0.0), &centre_pixel)) {
+    return false;
+  }
+  // The integral in polar coordinates about the centre: dA = rho d rho d theta, each
+  // sample weighted by the magnification |det(J_point R[:, 0:2])| of its board point.
+  constexpr int kRadii = 12, kAngles = 36;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  double weight = 0.0;
+  Eigen::Vector2d pixel;
+  Eigen::Matrix<double, 2, 3> J;
+  for (int i = 0; i < kRadii; ++i) {
+    const double rho = radius * (i + 0.5) / kRadii;
+    for (int j = 0; j < kAngles; ++j) {
+      const double theta = 2.0 * M_PI * (j + 0.5) / kAngles;
+      const Eigen::Vector3d board(centre.x() + rho * std::cos(theta),
+                                  centre.y() + rho * std::sin(theta), 0.0);
+      if (!camera.project(T_cam_board * board, &pixel, &J)) return false;
+      const Eigen::Matrix2d J_board = J * R.leftCols<2>();
+      const double w = std::abs(J_board.determinant()) * rho;
+      sum += w * (pixel - centre_pixel);
+      weight += w;
+    }
+  }
+  if (!(weight > 0.0) || !sum.allFinite()) return false;
+  *offset = sum / weight;
+  return true;
+}
+
+CircleCalibration calibrate_circle_grid(const std::vector<View>& views,
+                                        const CalibrationOptions& options, double radius,
+                                        int rounds) {
+  CircleCalibration out;
+  out.views = views;
+  out.result = calibrate(views, options);
+  if (!out.result.ok()) return out;
+  for (int round = 0; round < rounds; ++round) {
+    std::vector<View> moved = views;
+    double ssq = 0.0, largest = 0.0;
+    int count = 0;
+    for (size_t v = 0; v < moved.size() && v < out.result.views.size(); ++v) {
+      const ViewResult& fitted = out.result.views[v];
+      if (!fitted.used) continue;
+      for (size_t k = 0; k < moved[v].image_points.size() && k < moved[v].board_points.size(); ++k) {
+        Eigen::Vector2d offset;
+        if (!circle_centroid_offset(out.result.camera, fitted.T_cam_board, moved[v].board_points[k],
+                                    radius, &offset)) {
+          continue;
+        }
+        moved[v].image_points[k] -= offset;
+        ssq += offset.squaredNorm();
+        largest = std::max(largest, offset.norm());
+        ++count;
+      }
+    }
+    CalibrationResult next = calibrate(moved, options);
+    if (!next.ok()) break;
+    out.result = std::move(next);
+    out.views = std::move(moved);
+    out.rounds = round + 1;
+    out.rms_offset_px = count > 0 ? std::sqrt(ssq / count) : 0.0;
+    out.max_offset_px = largest;
+  }
+  return out;
+}
+
 }  // namespace camcalib

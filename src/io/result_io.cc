@@ -99,6 +99,7 @@ OrderedJson board_json(const std::optional<BoardInfo>& board) {
   } else if (!board->unit.empty()) {
     b["unit"] = board->unit;
   }
+  if (board->circle_radius) b["circle_radius"] = *board->circle_radius;
   return b;
 }
 

@@ -81,8 +81,7 @@ std::vector<size_t> spread_sample(size_t n, size_t count) {
   if (count == 0) return sample;
   const size_t m = std::min(n, count);
   for (size_t i = 0; i < m; ++i) {
-    // i * n / count in long double: exact for any n and count a view set can have.
-    sample.push_back(static_cast<size_t>(static_cast<long double>(i) * n / m));
+    sample.push_back(i * n / m);  // i < m <= n: no overflow for any set of views.
   }
   return sample;
 }

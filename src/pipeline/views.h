@@ -54,8 +54,8 @@ int count_above(const ModelParams& camera, const std::vector<UsableView>& usable
 /// "view NAME" or "view 3".
 std::string view_label(const View& view, size_t index);
 
-/// min(n, count) indices of [0, n), increasing and spread over the whole range:
-/// floor(i n / count) (the first and, for count >= 2, nearly the last index).
+/// m = min(n, count) indices of [0, n), increasing and spread over the whole range:
+/// floor(i n / m) for i < m (all of them when n <= count).
 std::vector<size_t> spread_sample(size_t n, size_t count);
 
 /// Views are shared out among threads in chunks of this many, fixed whatever the number of

@@ -35,7 +35,10 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include "camcalib/calibrate.h"
+#include "camcalib/camera.h"
 #include "camcalib/io/detect.h"
+#include "camcalib/se3.h"
 
 namespace camcalib {
 
@@ -76,5 +79,38 @@ bool detect_circle_grid(const cv::Mat& image, const CircleGrid& grid, DetectedCo
 /// cols - 1 spacings (symmetric) or 2 (cols - 1) + 1 (asymmetric). Empty when the grid is
 /// invalid, px_per_spacing < 4 or the margin is smaller than a circle's radius.
 cv::Mat draw_circle_grid(const CircleGrid& grid, int px_per_spacing, int margin_px);
+
+/// The centroid bias of a circle's image through `camera` at pose `T_cam_board`: the
+/// centroid of the image of the disc of `radius` (board units) around board point
+/// (centre.x, centre.y, 0), which is what a blob detector measures, minus the projection of
+/// the centre. The centroid is the integral of the pixel over the disc's image, taken over
+/// the disc with the area magnification |det d pixel / d board| as weight (a midpoint rule
+/// of 12 radii by 36 angles, exact to about 1e-4 of the offset for circles of tens of
+/// pixels). False, `*offset` untouched, when a point of the disc does not project.
+bool circle_centroid_offset(const Camera& camera, const SE3& T_cam_board,
+                            const Eigen::Vector2d& centre, double radius,
+                            Eigen::Vector2d* offset);
+
+struct CircleCalibration {
+  CalibrationResult result;  ///< Of the corrected centres (the last round).
+  std::vector<View> views;   ///< The views with their centres corrected.
+  int rounds = 0;            ///< Corrections applied.
+  /// Of the correction of the last round, over the corrected points: RMS and largest
+  /// |offset|, px.
+  double rms_offset_px = 0.0;
+  double max_offset_px = 0.0;
+};
+
+/// calibrate() from circle-grid detections with the centroid bias taken out: calibrate the
+/// views as detected, then `rounds` times move every centre of a used view by minus its
+/// circle_centroid_offset() at the fitted camera and pose (circles of `radius` board units)
+/// and calibrate again from the moved centres (the offsets are computed from the detections
+/// each round, so the rounds converge to detections = centroid of the fitted disc images).
+/// Views not used (or points whose disc does not project) keep their detections. When a
+/// round's calibration fails, the last result that did not is returned with the rounds
+/// before it; `result.ok()` is false only when the first calibration fails.
+CircleCalibration calibrate_circle_grid(const std::vector<View>& views,
+                                        const CalibrationOptions& options, double radius,
+                                        int rounds = 2);
 
 }  // namespace camcalib

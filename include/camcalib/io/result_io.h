@@ -66,6 +66,9 @@ struct BoardInfo {
   /// "1 (squares)".
   std::optional<double> square;
   std::string unit;  ///< The unit of `square` ("mm") when known; empty otherwise.
+  /// A grid of circles whose centres were corrected for the centroid bias
+  /// (calibrate_circle_grid()): their radius in spacings (`square`). Nothing otherwise.
+  std::optional<double> circle_radius;
 };
 
 /// What a result file says beyond the CalibrationResult itself.
