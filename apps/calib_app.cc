@@ -412,8 +412,9 @@ void add_calibrate_options(CLI::App* app, AppOptions* options, CalibrateFlags* f
                   "With --target circles or acircles: the circles' radius in spacings (0.2, "
                   "as OpenCV's pattern generator and calib_app board draw them); the centres "
                   "are corrected for the shift of a blob's centroid under perspective and "
-                  "distortion; 0 keeps them as detected. With --corners: the corner files "
-                  "hold the centres of circles of this radius, to be corrected")
+                  "distortion; 0 keeps them as detected. With --corners, only when given: "
+                  "the corner files hold the centres of circles of this radius, to be "
+                  "corrected")
       ->type_name("SPACINGS")
       ->capture_default_str()
       ->group(input)
@@ -753,9 +754,14 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
     return kExitUsage;
   }
 
-  // Checks that involve several flags, before any file is read.
-  auto usage_error = [](const std::string& message) {
+  // Checks that involve several flags, before any file is read: one line saying what is
+  // wrong, then where the options are, as for the parser's own errors.
+  const std::string help_name = undistort_cmd->parsed()   ? "calib_app undistort"
+                                : calibrate_cmd->parsed() ? "calib_app calibrate"
+                                                          : kProgram;
+  auto usage_error = [&help_name](const std::string& message) {
     print_error(message);
+    std::cerr << "Run '" << help_name << " --help' for the options.\n";
     return kExitUsage;
   };
   if (undistort_cmd->parsed()) {
@@ -1202,6 +1208,8 @@ void print_summary(const AppOptions& options, const InputViews& input,
           << "\n";
     }
   }
+  // A board larger than --pattern: in the summary too, not only on stderr.
+  if (input.pattern_warning) out << "  warning: " << input.pattern_warning->to_string() << "\n";
   if (!input.correction.empty()) out << input.correction << "\n";
   out << "Board: "
       << (options.circles ? std::string(options.circles->asymmetric ? "asymmetric" : "symmetric") +

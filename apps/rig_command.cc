@@ -306,6 +306,11 @@ int run_rig(int argc, char** argv) {
       for (IoError& e : found.errors) errors.push_back(std::move(e));
       if (!o.quiet) {
         for (const IoError& w : found.warnings) std::cerr << "calib_app: warning: " << w.to_string() << "\n";
+        // A board larger than --pattern (each view a different part of it): as for one camera.
+        if (found.pattern_warning) {
+          std::cerr << "calib_app: warning: camera " << camera.name << ": "
+                    << found.pattern_warning->to_string() << "\n";
+        }
       }
       camera.views = std::move(found.views);
       camera.files = std::move(found.files);

@@ -699,6 +699,8 @@ TEST(CalibApp, UsageErrorsExitTwoAndWriteNothing) {
     for (const auto& a : args) joined += a + " ";
     EXPECT_EQ(run.exit_code, 2) << joined << "\n" << run.err;
     EXPECT_THAT(run.err, StartsWith("calib_app: error: ")) << joined;
+    // The error, then where the options are: the parser's and the app's own checks alike.
+    EXPECT_THAT(run.err, ::testing::EndsWith(" --help' for the options.\n")) << joined;
     EXPECT_EQ(run.out, "") << joined;
     EXPECT_FALSE(fs::exists(out)) << joined;
     EXPECT_FALSE(fs::exists(tmp.file("c.txt"))) << joined;
@@ -935,6 +937,8 @@ TEST(CalibAppImages, PatternSmallerThanTheBoardIsWarnedAboutOnce) {
   EXPECT_THAT(run.err, HasSubstr(warning));
   const std::size_t first = run.err.find("goes on past");
   EXPECT_EQ(run.err.find("goes on past", first + 1), std::string::npos) << run.err;
+  // The summary says it too (the warning is easily lost among stderr's lines).
+  EXPECT_THAT(run.out, HasSubstr("  warning: " + dir + "/left02.jpg: the chessboard goes on past"));
   run = run_app(tmp, {"--images", dir, "--pattern", "9x6", "--detector", "classic", "--threads",
                       "1", "--output", tmp.file("c.json")});
   ASSERT_EQ(run.exit_code, 0) << run.err;

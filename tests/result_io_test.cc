@@ -598,6 +598,9 @@ TEST(ResultIoModels, JsonErrorsNameTheKeyAndItsLine) {
   const std::string intrinsics = "  \"intrinsics\": {\"fx\": 500, \"fy\": 500, \"cx\": 320, \"cy\": 240, \"skew\": 0},\n";
   const std::vector<Case> cases = {
       {"no_model", "{\n" + intrinsics + "  \"distortion\": {}\n}\n", "missing \"model\" (one of pinhole-radtan, opencv8, kb4, ds, eucm)", 0},
+      {"rig", "{\n  \"cameras\": [\n    {\"name\": \"left\"}\n  ]\n}\n",
+       "a rig calibration (\"cameras\", calib_app rig's JSON), not one camera's: give a "
+       "camera's own file (calib_app rig --format ros writes one per camera)", 2},
       {"unknown_model", "{\n  \"model\": \"fisheye\",\n" + intrinsics + "  \"distortion\": {}\n}\n",
        "\"model\": \"fisheye\" is not one of pinhole-radtan, opencv8, kb4, ds, eucm", 2},
       {"foreign_coefficient",

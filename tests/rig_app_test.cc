@@ -21,6 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 using testing::RunResult;
 using testing::TempDir;
@@ -333,6 +334,21 @@ std::string sample_images(const TempDir& tmp, const std::string& side, bool turn
     EXPECT_TRUE(cv::imwrite(dir + "/" + name, out));
   }
   return dir;
+}
+
+// From images with a --pattern smaller than the board: each camera's detection warns, as
+// for one camera, naming the camera (each view would be another part of the board).
+TEST(RigAppTest, APatternSmallerThanTheBoardIsWarnedAboutPerCamera) {
+  TempDir tmp;
+  const std::string left = sample_images(tmp, "left", false), right = sample_images(tmp, "right", false);
+  const RunResult r = run_app(tmp, {"rig", "--images", "left=" + left, "--images", "right=" + right,
+                                    "--pattern", "8x6", "--square", "25", "--threads", "1"});
+  EXPECT_THAT(r.err, HasSubstr("calib_app: warning: camera left: "));
+  EXPECT_THAT(r.err, HasSubstr("goes on past the 8 x 6 inner corners found"));
+  const RunResult right_pattern = run_app(tmp, {"rig", "--images", "left=" + left, "--images", "right=" + right,
+                                                "--pattern", "9x6", "--square", "25", "--threads", "1"});
+  ASSERT_EQ(right_pattern.exit_code, 0) << right_pattern.err;
+  EXPECT_THAT(right_pattern.err, Not(HasSubstr("goes on past")));
 }
 
 // Corner files turned as the images are: (u, v) of a W x H image -> (H - 1 - v, u).

@@ -805,6 +805,11 @@ bool camera_from_json(const nlohmann::json& j, const std::string& text, Camera* 
   };
   if (!j.is_object()) return fail({}, "not a JSON object");
   const auto model = j.find("model");
+  if (model == j.end() && j.contains("cameras") && j["cameras"].is_array()) {
+    return fail({"cameras"}, "a rig calibration (\"cameras\", calib_app rig's JSON), not one "
+                             "camera's: give a camera's own file (calib_app rig --format ros "
+                             "writes one per camera)");
+  }
   if (model == j.end()) return fail({}, "missing \"model\" (one of " + model_names() + ")");
   const std::optional<CameraModel> model_id =
       model->is_string() ? model_from_name(model->get<std::string>()) : std::nullopt;
