@@ -1430,6 +1430,20 @@ int run_undistort(const UndistortAppOptions& options) {
 
 // ---- calib_app board ---------------------------------------------------------------
 
+// The smallest ISO 216 A sheet (A4 to A0) the picture fits on, either way round: ", fits
+// on A4" or ", larger than A0".
+std::string paper_size(double width_mm, double height_mm) {
+  const double small = std::min(width_mm, height_mm), large = std::max(width_mm, height_mm);
+  const struct { const char* name; double short_side, long_side; } sheets[] = {
+      {"A4", 210, 297}, {"A3", 297, 420}, {"A2", 420, 594}, {"A1", 594, 841}, {"A0", 841, 1189}};
+  for (const auto& sheet : sheets) {
+    if (small <= sheet.short_side && large <= sheet.long_side) {
+      return std::string(", fits on ") + sheet.name + (sheet.name[1] == '4' ? "" : " (larger than A4)");
+    }
+  }
+  return ", larger than A0";
+}
+
 // "calib_app board": a PNG of a target to print, at a stated size (docs/calib_app.md).
 // Parsed on its own, before the other commands: it shares no flag with them.
 int run_board(int argc, char** argv) {
@@ -1478,6 +1492,13 @@ int run_board(int argc, char** argv) {
   cv::Size pattern;
   if (!parse_pattern(pattern_text, &pattern)) {
     return board_usage("--pattern '" + pattern_text + "' is not COLSxROWS, each at least 3");
+  }
+  {
+    std::string extension = std::filesystem::path(out).extension().string();
+    for (char& ch : extension) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (extension != ".png") {
+      return board_usage("--out " + out + ": the board is written as a PNG: name it FILE.png");
+    }
   }
   const int px = static_cast<int>(std::lround(square_mm / 25.4 * dpi));
   const int margin = static_cast<int>(std::lround(margin_squares * px));
@@ -1553,7 +1574,9 @@ int run_board(int argc, char** argv) {
             << printed << " mm (" << px
             << " px at " << format("%g", dpi) << " dpi" << asked << "), " << picture.cols << " x "
             << picture.rows << " px = " << format("%.1f", picture.cols / dpi * 25.4) << " x "
-            << format("%.1f", picture.rows / dpi * 25.4) << " mm; print at 100% (no scaling)\n";
+            << format("%.1f", picture.rows / dpi * 25.4) << " mm"
+            << paper_size(picture.cols / dpi * 25.4, picture.rows / dpi * 25.4)
+            << "; print at 100% (no scaling)\n";
   return kExitSuccess;
 }
 

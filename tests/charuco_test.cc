@@ -294,6 +294,8 @@ TEST(charuco, CalibAppBoardWritesPrintablePictures) {
                              tmp.path().string());
   ASSERT_EQ(run.exit_code, 0) << run.err;
   // The default 30 mm at 300 dpi: 354 px = 29.972 mm.
+  // 9x6 inner corners: 10 x 7 squares and a square's margin: 12 x 9 squares of 29.972 mm.
+  EXPECT_THAT(run.out, HasSubstr(" = 359.7 x 269.7 mm, fits on A3 (larger than A4); print at 100%"));
   EXPECT_THAT(run.out, HasSubstr("squares of 29.972 mm (354 px at 300 dpi; 30 mm asked for: "
                                  "calibrate with --square 29.972, or measure the print)"));
   DetectedCorners board;
@@ -310,7 +312,8 @@ TEST(charuco, CalibAppBoardWritesPrintablePictures) {
            {"board", "--target", "charuco", "--pattern", "11x8", "--out", bad},
            {"board", "--pattern", "2x6", "--out", bad},
            {"board", "--pattern", "9x6", "--marker", "3", "--out", bad},
-           {"board", "--pattern", "9x6", "--dpi", "10", "--square", "5", "--out", bad}}) {
+           {"board", "--pattern", "9x6", "--dpi", "10", "--square", "5", "--out", bad},
+           {"board", "--pattern", "9x6", "--out", tmp.file("bad.jpg")}}) {
     run = testing::run_program(CALIB_APP_PATH, args, tmp.path().string());
     EXPECT_EQ(run.exit_code, 2) << run.err;
     // One line saying what is wrong, then where the options are; nothing written.
