@@ -174,7 +174,9 @@ std::string html_escape(const std::string& s) {
 int worst_view(const CalibrationResult& result) {
   int worst = -1;
   for (std::size_t i = 0; i < result.views.size(); ++i) {
-    if (result.views[i].used && (worst < 0 || result.views[i].rms_px > result.views[worst].rms_px)) {
+    // Over all the view's points, outliers included: the view whose detections or fit went
+    // worst, with its rejected corners to see (the inlier RMS would pick a clean view).
+    if (result.views[i].used && (worst < 0 || result.views[i].rms_all_px > result.views[worst].rms_all_px)) {
       worst = static_cast<int>(i);
     }
   }
@@ -938,7 +940,8 @@ std::string report_html(const std::vector<View>& views, const CalibrationResult&
                           "projects, propagated from the corner noise through the solution "
                           "(mrcal's mean-pcam; docs/method.md). Grey: outside the valid region."},
       {"uncertainty_distance.png", "The same at the image centre against the distance of the point."},
-      {"worst_view.png", "The view with the largest RMS, its board's region enlarged: detected "
+      {"worst_view.png", "The view with the largest RMS over all its points (outliers "
+                         "included), its board's region enlarged: detected "
                          "and reprojected corners, residuals magnified ten times, outliers ringed."},
 
   };
