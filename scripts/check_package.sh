@@ -143,7 +143,10 @@ if [[ $has_io == 1 ]]; then
   echo "calib_app --version: $app_version"
   [[ $app_version == *" $project_version" ]] || fail "calib_app --version is not $project_version"
   # --help names the installed documentation.
-  "$prefix/bin/calib_app" --help | grep -qF "$(cd "$prefix/$docdir" && pwd -P)/" ||
+  # Captured first: `--help | grep -q` under pipefail fails when grep stops reading before
+  # calib_app has written all of its help (SIGPIPE), which depends on timing.
+  help_text=$("$prefix/bin/calib_app" --help)
+  grep -qF "$(cd "$prefix/$docdir" && pwd -P)/" <<<"$help_text" ||
     fail "calib_app --help does not name $prefix/$docdir"
   if [[ -d $root/data/left ]]; then
     step "calibrating data/left with the installed calib_app"
