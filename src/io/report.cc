@@ -429,7 +429,11 @@ cv::Mat draw_view_rms(const CalibrationResult& result, PictureText* text_out) {
     std::string value = fmt("%.3f", v.rms_px);
     if (v.num_outliers > 0) value += " (" + std::to_string(v.num_outliers) + " x)";
     if (bad) value += " !";
-    c.text(value, cv::Point(int(end.x) + 5, y + 15), 0.4, bad ? kRed : kBlack);
+    // On white: the dashed median lines pass behind the value, not through it.
+    const cv::Point at(int(end.x) + 5, y + 15);
+    const cv::Rect box = Canvas::box_of(value, at, 0.4, false);
+    cv::rectangle(c.img, cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2), kWhite, cv::FILLED);
+    c.text(value, at, 0.4, bad ? kRed : kBlack);
   }
   return c.img;
 }
