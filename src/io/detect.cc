@@ -547,6 +547,9 @@ namespace {
 // The longest image side the auto detector searches at: larger images are reduced by a
 // power of two to at most this, searched, and their corners refined at full resolution.
 constexpr int kMaxSearchSide = 1280;
+// The sector-based fallback runs on the search image halved when that is at least this
+// large (its shorter side, px): OpenCV's 640 x 480 samples are halved to 320 x 240.
+constexpr int kMinHalvedSide = 200;
 
 bool run_classic(const cv::Mat& gray, cv::Size pattern, const DetectOptions& options,
                  std::vector<cv::Point2f>* points) {
@@ -584,9 +587,9 @@ bool all_finite(const std::vector<cv::Point2f>& points, std::size_t expected) {
 
 // The auto detector (detect.h): the classic detector on the image reduced to at most
 // kMaxSearchSide (a power-of-two factor), the sector-based one where that finds no board
-// or one that fails check_detection(); then, on a reduced image, every corner refined
-// at full resolution by cv::cornerSubPix with a window of 0.4 of the smallest corner
-// spacing (no neighbouring corner inside it).
+// or one that fails check_detection() (on that image halved first, then on it whole); then,
+// on a reduced image, every corner refined at full resolution by cv::cornerSubPix with a
+// window of 0.4 of the smallest corner spacing (no neighbouring corner inside it).
 bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& options,
                  std::vector<cv::Point2f>* points, ChessboardDetector* used) {
   int factor = 1;
@@ -601,36 +604,58 @@ bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& opt
            !check_detection(to_corners(p, pattern, d), options.verify_tolerance_px,
                             options.verify_tolerance_squares);
   };
+  // Corners found on an image reduced by `scale` to full resolution: pixel centres are
+  // integers, so reduced pixel i covers full pixels [i f, (i + 1) f); then each corner
+  // refined by cv::cornerSubPix with a window of refine_window_fraction of the smallest
+  // corner spacing (no neighbouring corner inside it).
+  const auto refine_at_full_resolution = [&](int scale) {
+    if (scale == 1) return;
+    double spacing = std::numeric_limits<double>::infinity();
+    for (int r = 0; r < pattern.height; ++r) {
+      for (int k = 0; k < pattern.width; ++k) {
+        const cv::Point2f& p = (*points)[r * pattern.width + k];
+        if (k + 1 < pattern.width) spacing = std::min<double>(spacing, cv::norm(p - (*points)[r * pattern.width + k + 1]));
+        if (r + 1 < pattern.height) spacing = std::min<double>(spacing, cv::norm(p - (*points)[(r + 1) * pattern.width + k]));
+      }
+    }
+    for (cv::Point2f& p : *points) {
+      p.x = (p.x + 0.5f) * static_cast<float>(scale) - 0.5f;
+      p.y = (p.y + 0.5f) * static_cast<float>(scale) - 0.5f;
+    }
+    const int half = std::clamp(static_cast<int>(options.refine_window_fraction * spacing * scale), 2, 100);
+    if (gray.cols >= 2 * half + 5 && gray.rows >= 2 * half + 5) {
+      cv::cornerSubPix(gray, *points, cv::Size(half, half), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                                        options.subpix_max_iterations, options.subpix_epsilon));
+    }
+  };
   bool found = run_classic(search, pattern, options, points) &&
                passes(*points, ChessboardDetector::kClassic);
   *used = ChessboardDetector::kClassic;
-  if (!found) {
-    points->clear();
-    found = cv::findChessboardCornersSB(search, pattern, *points, kSectorBasedFlags) &&
-            all_finite(*points, expected);
-    *used = ChessboardDetector::kSectorBased;
+  if (found) {
+    refine_at_full_resolution(factor);
+    return true;
   }
-  if (!found) return false;
-  if (factor == 1) return true;
-  // Pixel centres are integers: reduced pixel i covers full pixels [i f, (i + 1) f).
-  double spacing = std::numeric_limits<double>::infinity();
-  for (int r = 0; r < pattern.height; ++r) {
-    for (int k = 0; k < pattern.width; ++k) {
-      const cv::Point2f& p = (*points)[r * pattern.width + k];
-      if (k + 1 < pattern.width) spacing = std::min<double>(spacing, cv::norm(p - (*points)[r * pattern.width + k + 1]));
-      if (r + 1 < pattern.height) spacing = std::min<double>(spacing, cv::norm(p - (*points)[(r + 1) * pattern.width + k]));
+  *used = ChessboardDetector::kSectorBased;
+  // The sector-based detector on the search image halved first: its time grows with the
+  // area (on OpenCV's left02.jpg, 640 x 480, whose classic board fails the check: 0.07 s
+  // halved against 0.63 s), and the corners are refined at full resolution as above. Kept
+  // when they pass the check; else the search image itself.
+  if (std::min(search.cols, search.rows) >= 2 * kMinHalvedSide) {
+    cv::Mat halved;
+    cv::resize(search, halved, cv::Size(search.cols / 2, search.rows / 2), 0, 0, cv::INTER_AREA);
+    points->clear();
+    if (cv::findChessboardCornersSB(halved, pattern, *points, kSectorBasedFlags) &&
+        all_finite(*points, expected)) {
+      refine_at_full_resolution(2 * factor);
+      if (passes(*points, ChessboardDetector::kSectorBased)) return true;
     }
   }
-  for (cv::Point2f& p : *points) {
-    p.x = (p.x + 0.5f) * static_cast<float>(factor) - 0.5f;
-    p.y = (p.y + 0.5f) * static_cast<float>(factor) - 0.5f;
-  }
-  const int half = std::clamp(static_cast<int>(options.refine_window_fraction * spacing * factor), 2, 100);
-  if (gray.cols >= 2 * half + 5 && gray.rows >= 2 * half + 5) {
-    cv::cornerSubPix(gray, *points, cv::Size(half, half), cv::Size(-1, -1),
-                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
-                                      options.subpix_max_iterations, options.subpix_epsilon));
-  }
+  points->clear();
+  found = cv::findChessboardCornersSB(search, pattern, *points, kSectorBasedFlags) &&
+          all_finite(*points, expected);
+  if (!found) return false;
+  refine_at_full_resolution(factor);
   return true;
 }
 
