@@ -239,7 +239,7 @@ int main(int argc, char** argv) {
   bool mrgingham = false;
   bool circles = false;
   bool temporary_dir = false;  // write_dir made here for mrgingham, removed at the end
-  std::vector<double> fractions = {0.4};
+  std::vector<double> fractions = {DetectOptions().refine_window_fraction};  // The default.
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--write" && i + 1 < argc) write_dir = argv[++i];
     if (std::string(argv[i]) == "--sb-12mp") full_sb = true;

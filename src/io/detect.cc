@@ -589,7 +589,7 @@ bool all_finite(const std::vector<cv::Point2f>& points, std::size_t expected) {
 // kMaxSearchSide (a power-of-two factor), the sector-based one where that finds no board
 // or one that fails check_detection() (on that image halved first, then on it whole); then,
 // on a reduced image, every corner refined at full resolution by cv::cornerSubPix with a
-// window of 0.4 of the smallest corner spacing (no neighbouring corner inside it).
+// window of 0.3 of the smallest corner spacing (no neighbouring corner inside it).
 bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& options,
                  std::vector<cv::Point2f>* points, ChessboardDetector* used) {
   int factor = 1;

@@ -47,7 +47,7 @@ enum class ChessboardDetector {
   /// check_detection() (on that image halved first, its corners refined at full resolution
   /// and kept when they pass the check; else on it whole); on a reduced image the corners
   /// are then refined at full
-  /// resolution by cv::cornerSubPix with a window of 0.4 of the corner spacing
+  /// resolution by cv::cornerSubPix with a window of 0.3 of the corner spacing
   /// (bench/README.md: accuracy and time against the other two).
   kAuto,
   /// cv::findChessboardCornersSB (CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY) only.
@@ -113,8 +113,10 @@ struct DetectOptions {
   int subpix_max_iterations = 30;
   double subpix_epsilon = 0.001;
   /// The auto detector's refinement at full resolution (images reduced for the search):
-  /// cv::cornerSubPix's half window as a fraction of the smallest corner spacing.
-  double refine_window_fraction = 0.4;
+  /// cv::cornerSubPix's half window as a fraction of the smallest corner spacing: 0.3, the
+  /// most accurate of 0.1 to 0.4 at 1920 x 1440 and more accurate than the sector-based
+  /// detector at 12 megapixels (bench/README.md, detect_bench --sweep-window).
+  double refine_window_fraction = 0.3;
   /// Renumber each detection to the canonical orientation described in the file comment.
   bool normalise_orientation = true;
   /// Images of more pixels are skipped with a warning, refused from their header before
