@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   app.add_option("--images", images_dir, "Directory of images")->required();
   app.add_option("--output", output_dir, "Directory for the corner files (created)")->required();
   app.add_option("--pattern", pattern_text, "Inner corners, COLSxROWS")->capture_default_str();
-  app.add_option("--detector", detector_text, "auto (SB, then classic), sb or classic")
+  app.add_option("--detector", detector_text, "auto (classic on a reduced image, SB where its board fails the check), sb or classic")
       ->check(CLI::IsMember({"auto", "sb", "classic"}))
       ->capture_default_str();
   app.add_option("--threads", threads, "Worker threads, 0: all cores")->capture_default_str();

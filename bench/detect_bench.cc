@@ -2,7 +2,7 @@
 // corners, per resolution: boards found, time per image on one core, and the corners' RMS
 // error, bias (the length of the mean error vector) and largest error against the truth.
 //
-//   detect_bench [--sb-12mp] [--sweep-window] [--write DIR] [--mrgingham] [--circles]
+//   detect_bench [--sb-12mp] [--sweep-window] [--blur PX] [--write DIR] [--mrgingham] [--circles]
 //                                (--sweep-window: the auto detector with refinement
 //                                 windows of 0.1 to 0.4 of the corner spacing;
 //                                 --sb-12mp: also the sector-based detector at 12
@@ -29,6 +29,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -240,7 +241,9 @@ int main(int argc, char** argv) {
   bool circles = false;
   bool temporary_dir = false;  // write_dir made here for mrgingham, removed at the end
   std::vector<double> fractions = {DetectOptions().refine_window_fraction};  // The default.
+  double blur_px = 1.0;  // --blur PX: the renderer's Gaussian blur (sigma, px).
   for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--blur" && i + 1 < argc) blur_px = std::atof(argv[++i]);
     if (std::string(argv[i]) == "--write" && i + 1 < argc) write_dir = argv[++i];
     if (std::string(argv[i]) == "--sb-12mp") full_sb = true;
     if (std::string(argv[i]) == "--sweep-window") fractions = {0.1, 0.2, 0.3, 0.4};
@@ -273,7 +276,7 @@ int main(int argc, char** argv) {
   for (const cv::Size& size : sizes) {
     testing::RenderOptions render_options;
     render_options.supersample = size.area() > 4'000'000 ? 1 : 2;
-    render_options.blur_sigma_px = 1.0;
+    render_options.blur_sigma_px = blur_px;
     const Camera camera = make_camera(size.width, size.height);
     std::vector<testing::RenderedView> views;
     {

@@ -547,9 +547,9 @@ namespace {
 // The longest image side the auto detector searches at: larger images are reduced by a
 // power of two to at most this, searched, and their corners refined at full resolution.
 constexpr int kMaxSearchSide = 1280;
-// The sector-based fallback runs on the search image halved when that is at least this
-// large (its shorter side, px): OpenCV's 640 x 480 samples are halved to 320 x 240.
-constexpr int kMinHalvedSide = 200;
+// The sector-based fallback runs on the search image halved first when the search image's
+// shorter side is at least this (px): OpenCV's 640 x 480 samples are halved to 320 x 240.
+constexpr int kMinSideToHalve = 400;
 
 bool run_classic(const cv::Mat& gray, cv::Size pattern, const DetectOptions& options,
                  std::vector<cv::Point2f>* points) {
@@ -588,8 +588,9 @@ bool all_finite(const std::vector<cv::Point2f>& points, std::size_t expected) {
 // The auto detector (detect.h): the classic detector on the image reduced to at most
 // kMaxSearchSide (a power-of-two factor), the sector-based one where that finds no board
 // or one that fails check_detection() (on that image halved first, then on it whole); then,
-// on a reduced image, every corner refined at full resolution by cv::cornerSubPix with a
-// window of 0.3 of the smallest corner spacing (no neighbouring corner inside it).
+// wherever the corners were found on a reduced image, every corner refined at full
+// resolution by cv::cornerSubPix with a half window of refine_window_fraction (0.3) of the
+// smallest corner spacing (no neighbouring corner inside it).
 bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& options,
                  std::vector<cv::Point2f>* points, ChessboardDetector* used) {
   int factor = 1;
@@ -604,12 +605,16 @@ bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& opt
            !check_detection(to_corners(p, pattern, d), options.verify_tolerance_px,
                             options.verify_tolerance_squares);
   };
-  // Corners found on an image reduced by `scale` to full resolution: pixel centres are
-  // integers, so reduced pixel i covers full pixels [i f, (i + 1) f); then each corner
-  // refined by cv::cornerSubPix with a window of refine_window_fraction of the smallest
-  // corner spacing (no neighbouring corner inside it).
-  const auto refine_at_full_resolution = [&](int scale) {
-    if (scale == 1) return;
+  // Corners found on a reduced image of size `from` to full resolution: pixel centres are
+  // integers, so reduced pixel i covers full pixels [i s, (i + 1) s), s the ratio of the
+  // sizes on that axis (not quite the power of two when a side was odd: cv::resize
+  // truncates); then each corner refined by cv::cornerSubPix with a half window of
+  // refine_window_fraction of the smallest corner spacing (no neighbouring corner inside
+  // it, whatever the board's turn: that would take more than 0.707 of the spacing).
+  const auto refine_at_full_resolution = [&](cv::Size from) {
+    if (from == gray.size()) return;
+    const double sx = static_cast<double>(gray.cols) / from.width;
+    const double sy = static_cast<double>(gray.rows) / from.height;
     double spacing = std::numeric_limits<double>::infinity();
     for (int r = 0; r < pattern.height; ++r) {
       for (int k = 0; k < pattern.width; ++k) {
@@ -619,10 +624,10 @@ bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& opt
       }
     }
     for (cv::Point2f& p : *points) {
-      p.x = (p.x + 0.5f) * static_cast<float>(scale) - 0.5f;
-      p.y = (p.y + 0.5f) * static_cast<float>(scale) - 0.5f;
+      p.x = static_cast<float>((p.x + 0.5) * sx - 0.5);
+      p.y = static_cast<float>((p.y + 0.5) * sy - 0.5);
     }
-    const int half = std::clamp(static_cast<int>(options.refine_window_fraction * spacing * scale), 2, 100);
+    const int half = std::clamp(static_cast<int>(options.refine_window_fraction * spacing * std::min(sx, sy)), 2, 100);
     if (gray.cols >= 2 * half + 5 && gray.rows >= 2 * half + 5) {
       cv::cornerSubPix(gray, *points, cv::Size(half, half), cv::Size(-1, -1),
                        cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
@@ -633,7 +638,7 @@ bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& opt
                passes(*points, ChessboardDetector::kClassic);
   *used = ChessboardDetector::kClassic;
   if (found) {
-    refine_at_full_resolution(factor);
+    refine_at_full_resolution(search.size());
     return true;
   }
   *used = ChessboardDetector::kSectorBased;
@@ -641,13 +646,13 @@ bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& opt
   // area (on OpenCV's left02.jpg, 640 x 480, whose classic board fails the check: 0.07 s
   // halved against 0.63 s), and the corners are refined at full resolution as above. Kept
   // when they pass the check; else the search image itself.
-  if (std::min(search.cols, search.rows) >= 2 * kMinHalvedSide) {
+  if (std::min(search.cols, search.rows) >= kMinSideToHalve) {
     cv::Mat halved;
     cv::resize(search, halved, cv::Size(search.cols / 2, search.rows / 2), 0, 0, cv::INTER_AREA);
     points->clear();
     if (cv::findChessboardCornersSB(halved, pattern, *points, kSectorBasedFlags) &&
         all_finite(*points, expected)) {
-      refine_at_full_resolution(2 * factor);
+      refine_at_full_resolution(halved.size());
       if (passes(*points, ChessboardDetector::kSectorBased)) return true;
     }
   }
@@ -655,7 +660,7 @@ bool detect_auto(const cv::Mat& gray, cv::Size pattern, const DetectOptions& opt
   found = cv::findChessboardCornersSB(search, pattern, *points, kSectorBasedFlags) &&
           all_finite(*points, expected);
   if (!found) return false;
-  refine_at_full_resolution(factor);
+  refine_at_full_resolution(search.size());
   return true;
 }
 

@@ -44,10 +44,10 @@ enum class ChessboardDetector {
   /// Fast and accurate at any resolution: the image reduced by a power of two to at most
   /// 1280 pixels on its longer side (not at all up to that), the classic detector on it,
   /// cv::findChessboardCornersSB where that finds no board or one that fails
-  /// check_detection() (on that image halved first, its corners refined at full resolution
-  /// and kept when they pass the check; else on it whole); on a reduced image the corners
-  /// are then refined at full
-  /// resolution by cv::cornerSubPix with a window of 0.3 of the corner spacing
+  /// check_detection() (on that image halved first, its corners kept when they pass the
+  /// check; else on it whole); corners found on a reduced image are then refined at full
+  /// resolution by cv::cornerSubPix with a half window of
+  /// DetectOptions::refine_window_fraction (0.3) of the smallest corner spacing
   /// (bench/README.md: accuracy and time against the other two).
   kAuto,
   /// cv::findChessboardCornersSB (CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY) only.
