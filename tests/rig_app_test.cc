@@ -70,6 +70,11 @@ TEST(RigAppTest, StereoSampleJsonAndSummary) {
   const Json j = Json::parse(testing::read_text(out));
   ASSERT_EQ(j["cameras"].size(), 2u);
   EXPECT_EQ(j["reference"], "left");
+  // The counts mean what each camera's mean: points = inliers + outliers, summed.
+  EXPECT_EQ(j["points"].get<int>(), j["cameras"][0]["points"].get<int>() + j["cameras"][1]["points"].get<int>());
+  EXPECT_EQ(j["inliers"].get<int>(), j["cameras"][0]["inliers"].get<int>() + j["cameras"][1]["inliers"].get<int>());
+  EXPECT_EQ(j["points"].get<int>(), j["inliers"].get<int>() + j["outliers"].get<int>());
+  EXPECT_GT(j["outliers"].get<int>(), 0);
   EXPECT_EQ(j["cameras"][0]["name"], "left");
   EXPECT_EQ(j["cameras"][1]["name"], "right");
   // Each camera in the single-camera layout.

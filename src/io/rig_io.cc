@@ -185,7 +185,12 @@ IoStatus json_text(const RigResult& result, const RigFileOptions& options, std::
   j["camcalib_version"] = kVersion;
   j["reference"] = result.cameras.empty() ? "" : result.cameras[0].name;
   j["rms_px"] = result.rms_px;
-  j["points"] = result.num_points;
+  // As each camera's (and a single camera's file): points = inliers + outliers.
+  int all_points = 0;
+  for (const RigCameraResult& camera : result.cameras) all_points += camera.calibration.num_points_all;
+  j["points"] = all_points;
+  j["inliers"] = result.num_points;
+  j["outliers"] = all_points - result.num_points;
   OrderedJson cameras = OrderedJson::array();
   for (size_t c = 0; c < result.cameras.size(); ++c) {
     const RigCameraResult& camera = result.cameras[c];
