@@ -1274,21 +1274,19 @@ void print_summary(const AppOptions& options, const InputViews& input,
   }
 
   // Views whose RMS stands out from the median are worth a look (a bad detection, a
-  // blurred image).
-  // The worst is by the RMS over all the view's points, outliers included (as the report's
-  // worst view): the view whose detections went worst.
-  std::vector<double> rms, rms_all;
+  // blurred image): flagged as in the report (flagged_views()), and the worst view is the
+  // report's (worst_view(): by the RMS over all its points, outliers included).
+  std::vector<double> rms;
   for (const ViewResult& view : result.views) {
     if (view.used) rms.push_back(view.rms_px);
-    if (view.used) rms_all.push_back(view.rms_all_px);
   }
-  double median = 0.0, worst = -1.0;
+  double median = 0.0;
   if (!rms.empty()) {
-    std::vector<double> sorted = rms;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    median = sorted[sorted.size() / 2];
-    worst = *std::max_element(rms_all.begin(), rms_all.end());
+    std::nth_element(rms.begin(), rms.begin() + rms.size() / 2, rms.end());
+    median = rms[rms.size() / 2];
   }
+  const int worst = worst_view(result);
+  const std::vector<int> flagged_list = flagged_views(result);
   std::size_t name_width = 4;
   for (const ViewResult& view : result.views) name_width = std::max(name_width, view.name.size());
   out << "\nViews:\n    #  name" << std::string(name_width - 4, ' ')
@@ -1306,8 +1304,8 @@ void print_summary(const AppOptions& options, const InputViews& input,
       continue;
     }
     out << format("  %8.4f", view.rms_px) << format("  %10.4f", view.rms_all_px);
-    if (view.rms_all_px == worst && rms.size() > 1) out << "  <- worst";
-    if (rms.size() > 2 && view.rms_px > 2.0 * median) {
+    if (static_cast<int>(i) == worst && rms.size() > 1) out << "  <- worst";
+    if (std::find(flagged_list.begin(), flagged_list.end(), static_cast<int>(i)) != flagged_list.end()) {
       out << "  ! > 2x median";
       ++flagged;
     }

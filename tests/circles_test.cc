@@ -355,6 +355,15 @@ TEST(circles, CentresAreAccurateAndTheirBiasIsTheCentroids) {
   }
 }
 
+// calibrate()'s options for the rendered scene: its image size, one thread.
+CalibrationOptions scene_options() {
+  CalibrationOptions options;
+  options.image_width = kWidth;
+  options.image_height = kHeight;
+  options.num_threads = 1;
+  return options;
+}
+
 // circle_centroid_offset() is the centroid of the disc's image: against this test's own
 // integration (a 24 x 24 grid with central differences) on every rendered circle, and
 // zero where symmetry says so (a disc facing a distortion-free pinhole camera, centred on
@@ -418,10 +427,7 @@ TEST(circles, CorrectedCentresAreTheCircleCentres) {
     std::vector<View> views;
     const Accuracy detected = measure(g, rendered, &views);
     ASSERT_EQ(views.size(), static_cast<std::size_t>(kViews));
-    CalibrationOptions options;
-    options.image_width = kWidth;
-    options.image_height = kHeight;
-    options.num_threads = 1;
+    const CalibrationOptions options = scene_options();
     const CalibrationResult plain = calibrate(views, options);
     const CircleCalibration corrected = calibrate_circle_grid(views, options, g.radius);
     ASSERT_TRUE(plain.ok() && corrected.result.ok()) << corrected.result.message;
@@ -464,10 +470,7 @@ TEST(circles, CalibrationFromDetectedCentresMatchesTheTruth) {
     std::vector<View> views;
     measure(g, asymmetric ? asymmetric_views() : symmetric_views(), &views);
     ASSERT_EQ(views.size(), static_cast<std::size_t>(kViews));
-    CalibrationOptions options;
-    options.image_width = kWidth;
-    options.image_height = kHeight;
-    options.num_threads = 1;
+    const CalibrationOptions options = scene_options();
     const CalibrationResult fit = calibrate(views, options);
     ASSERT_TRUE(fit.ok()) << fit.message;
     std::string sigmas;

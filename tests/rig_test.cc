@@ -486,6 +486,19 @@ TEST(RigTest, FourCamerasTruthWithinThreeStandardDeviations) {
   }
 }
 
+// `clean` with Gaussian noise of noise_px[c] px per axis on every point of camera c (the
+// draws in camera, view, point order, from `gauss` and `rng`, which carry on across calls).
+RigObservations with_noise(const RigObservations& clean, const double* noise_px,
+                           std::normal_distribution<double>* gauss, std::mt19937_64* rng) {
+  RigObservations noisy = clean;
+  for (size_t c = 0; c < noisy.cameras.size(); ++c) {
+    for (auto& view : noisy.cameras[c].views) {
+      for (auto& p : view.image_points) p += noise_px[c] * Eigen::Vector2d((*gauss)(*rng), (*gauss)(*rng));
+    }
+  }
+  return noisy;
+}
+
 // Over repeated noise draws on one geometry, the spread of T_cam_ref's error against the
 // standard deviation calibrate_rig() reports: within 10% pooled over the six components,
 // 20% each (200 draws: the spread itself is known to about 5%). The two cameras' noise
@@ -508,12 +521,7 @@ TEST(RigTest, ExtrinsicStandardDeviationsMatchMonteCarloSpread) {
   Eigen::Matrix<double, 8, 1> in_sum = Eigen::Matrix<double, 8, 1>::Zero(), in_sum_sq = in_sum,
                               in_reported = in_sum;
   for (int draw = 0; draw < draws; ++draw) {
-    RigObservations noisy = rig.clean;
-    for (size_t c = 0; c < noisy.cameras.size(); ++c) {
-      for (auto& view : noisy.cameras[c].views) {
-        for (auto& p : view.image_points) p += noise_px[c] * Eigen::Vector2d(gauss(rng), gauss(rng));
-      }
-    }
+    const RigObservations noisy = with_noise(rig.clean, noise_px, &gauss, &rng);
     const RigResult result = calibrate_rig(noisy, options);
     ASSERT_TRUE(result.ok()) << result.message;
     for (size_t c = 0; c < 2; ++c) {
@@ -577,12 +585,7 @@ TEST(RigTest, UnequalNoiseIsEstimatedWithoutBias) {
   std::normal_distribution<double> gauss(0.0, 1.0);
   double mean_variance[2] = {0.0, 0.0};
   for (int draw = 0; draw < draws; ++draw) {
-    RigObservations noisy = rig.clean;
-    for (size_t c = 0; c < noisy.cameras.size(); ++c) {
-      for (auto& view : noisy.cameras[c].views) {
-        for (auto& p : view.image_points) p += noise_px[c] * Eigen::Vector2d(gauss(rng), gauss(rng));
-      }
-    }
+    const RigObservations noisy = with_noise(rig.clean, noise_px, &gauss, &rng);
     const RigResult result = calibrate_rig(noisy, options);
     ASSERT_TRUE(result.ok()) << result.message;
     for (size_t c = 0; c < 2; ++c) {

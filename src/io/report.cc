@@ -171,17 +171,6 @@ std::string html_escape(const std::string& s) {
   return out;
 }
 
-int worst_view(const CalibrationResult& result) {
-  int worst = -1;
-  for (std::size_t i = 0; i < result.views.size(); ++i) {
-    // Over all the view's points, outliers included: the view whose detections or fit went
-    // worst, with its rejected corners to see (the inlier RMS would pick a clean view).
-    if (result.views[i].used && (worst < 0 || result.views[i].rms_all_px > result.views[worst].rms_all_px)) {
-      worst = static_cast<int>(i);
-    }
-  }
-  return worst;
-}
 
 // The colour of each view: its own for the highlighted views (highlighted_views()),
 // grey for the others.
@@ -288,6 +277,18 @@ std::string noise_text(const CalibrationResult& result) {
     s += "; robust sigma " + fmt("%.3g", result.robust_sigma_px) + " px (outlier threshold unit)";
   }
   return s;
+}
+
+int worst_view(const CalibrationResult& result) {
+  int worst = -1;
+  for (std::size_t i = 0; i < result.views.size(); ++i) {
+    // Over all the view's points, outliers included: the view whose detections or fit went
+    // worst, with its rejected corners to see (the inlier RMS would pick a clean view).
+    if (result.views[i].used && (worst < 0 || result.views[i].rms_all_px > result.views[worst].rms_all_px)) {
+      worst = static_cast<int>(i);
+    }
+  }
+  return worst;
 }
 
 std::vector<int> flagged_views(const CalibrationResult& result) {

@@ -73,6 +73,10 @@ std::vector<int> highlighted_views(const CalibrationResult& result);
 /// summary marks with '!'); none with fewer than 3 used views.
 std::vector<int> flagged_views(const CalibrationResult& result);
 
+/// Index of the used view with the largest RMS over all its points, outliers included (the
+/// summary's "<- worst" and the report's worst_view.png); -1 when no view is used.
+int worst_view(const CalibrationResult& result);
+
 /// "702 points in 13 views: 690 inliers, 12 outliers rejected": the counts of
 /// calibrate.h in the words the summary, the report and its pictures all use.
 std::string point_counts_text(const CalibrationResult& result);
