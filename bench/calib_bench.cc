@@ -50,6 +50,7 @@ struct BenchOptions {
   int write_corners_views = 150;
   camcalib::CameraModel model = camcalib::CameraModel::kPinholeRadtan;
   bool rig = false;  // --rig: calibrate_rig() on 4 cameras against calibrate() on as many views.
+  double fov_deg = 0.0;  // --fov: a wide model's camera of this diagonal field of view.
 };
 
 // The scene's camera: the default pinhole-radtan one, or for another model a camera of
@@ -118,8 +119,16 @@ std::vector<camcalib::View> make_views(const BenchOptions& options, int num_view
   so.cols = 11;
   so.noise_px = options.noise_px;
   so.seed = options.seed;
-  camcalib::testing::SyntheticScene scene =
-      camcalib::testing::make_scene(scene_camera(options.model), so);
+  camcalib::testing::SyntheticScene scene;
+  if (options.fov_deg > 0.0) {
+    // Boards spread over the field of view, about one board width away.
+    const camcalib::Camera camera = camcalib::testing::wide_camera(options.model, options.fov_deg);
+    so.distance = 1.2;
+    scene = camcalib::testing::make_wide_scene(
+        camera, so, 0.95 * std::min(0.5 * options.fov_deg * M_PI / 180.0, camera.max_angle()));
+  } else {
+    scene = camcalib::testing::make_scene(scene_camera(options.model), so);
+  }
   std::vector<camcalib::View> views = std::move(scene.views);
   for (auto& view : views) {
     for (auto& p : view.board_points) p = p.cast<float>().cast<double>();
@@ -373,6 +382,8 @@ void usage() {
       "  --rig                    calibrate_rig() on 4 cameras x --sizes frames (each seen\n"
       "                           by 2-4 cameras) against calibrate() on as many views\n"
       "  --noise PX               pixel noise sigma (default 0.3)\n"
+      "  --fov DEG                for kb4, ds or eucm: a camera of that diagonal field of\n"
+      "                           view (typical coefficients), boards spread across it\n"
       "  --no-fork                run in this process (for profilers); memory is cumulative\n"
       "  --write-corners DIR N    write N views as grid corner files to DIR (existing) and\n"
       "                           exit, to time calib_app --corners DIR\n");
@@ -521,6 +532,8 @@ int main(int argc, char** argv) {
       options.seed = static_cast<unsigned>(std::strtoul(value().c_str(), nullptr, 10));
     } else if (arg == "--noise") {
       options.noise_px = std::atof(value().c_str());
+    } else if (arg == "--fov") {
+      options.fov_deg = std::atof(value().c_str());
     } else if (arg == "--rig") {
       options.rig = true;
     } else if (arg == "--no-fork") {
@@ -541,6 +554,12 @@ int main(int argc, char** argv) {
   if (!options.write_corners_dir.empty()) return write_corner_files(options);
   if (options.rig) return run_rig_bench(options);
   if (options.model != camcalib::CameraModel::kPinholeRadtan) options.max_opencv_views = 0;
+  if (options.fov_deg != 0.0 &&
+      (camcalib::model_info(options.model).init != camcalib::InitMethod::kFocalSearch ||
+       !(options.fov_deg >= 60.0 && options.fov_deg <= 200.0))) {
+    std::fprintf(stderr, "calib_bench: --fov takes 60 to 200 degrees, with --model kb4, ds or eucm\n");
+    return 2;
+  }
 
   struct Row {
     int requested = 0;
@@ -617,10 +636,14 @@ int main(int argc, char** argv) {
       " and residuals; best of %d. OpenCV %s: cv::calibrateCamera, flags 0,"
       " TermCriteria(COUNT+EPS, 1000, DBL_EPSILON); \"30 it.\": its default"
       " TermCriteria(COUNT+EPS, 30, DBL_EPSILON). CPU: user + system time of all threads."
-      " 8x11 board, noise %.2f px, seed %u, float-rounded observations given to both. Peak MB:"
+      "%s 8x11 board, noise %.2f px, seed %u, float-rounded observations given to both. Peak MB:"
       " the child process's peak RSS (scene included). Outliers: points camcalib rejected.\n",
       camcalib::model_info(options.model).name.c_str(),
       options.threads > 0 ? std::to_string(options.threads).c_str() : "all", options.repeat,
-      CV_VERSION, options.noise_px, options.seed);
+      CV_VERSION,
+      options.fov_deg > 0.0
+          ? (" A " + fixed(options.fov_deg, 0) + "-degree camera (diagonal), boards across its field of view;").c_str()
+          : "",
+      options.noise_px, options.seed);
   return all_ok ? 0 : 1;
 }

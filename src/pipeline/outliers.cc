@@ -1,5 +1,6 @@
 #include "pipeline/outliers.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -7,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "camcalib/models/models.h"
+#include "pipeline/initialise.h"
 #include "pipeline/problem.h"
 
 namespace camcalib::detail {
@@ -46,24 +48,62 @@ void record(const ceres::Solver::Summary& summary, CalibrationResult* result) {
 // d pixel / d coefficient is a combination of the other parameters' columns, J^T J is
 // singular, and Gauss-Newton or Levenberg-Marquardt approach the point only linearly (22
 // iterations after the loose solve on calib_bench's 3,000 ds views, whose minimum is
-// there; 119 from the true camera). When the loose solve ends within kNearNull of the
-// value, the fit with the coefficient held there (a regular problem) is tried. The gradient
-// along the coefficient is then 0 (the null property), and the point is the minimum when
-// the cost rises to second order along the null direction v of the full reduced system
-// (the poses following it): c(t) = c0 + a t^2 + ..., a from second differences at two
-// steps (Richardson). True with the camera and poses there and `*final_system` the full
-// system at it; false with everything as it was.
+// there; 119 from the true camera). The null value is a stationary point of the cost with
+// the other parameters refitted, whatever the data; where the data barely determine the
+// coefficient (ds on a narrow lens) the valley around it is flat and a solver crawls along
+// it. When the loose solve ends within kNearNull of the value, the fit with the coefficient
+// held there (a regular problem) is tried. The gradient along the coefficient is then 0 (the
+// null property), and the point is taken when its cost is not above the loose solve's and
+// it is a minimum: the cost rises to second order along the null direction v of the full
+// reduced system (the poses following it): c(t) = c0 + a t^2 + ..., a from second
+// differences at two steps (Richardson). True with the camera and poses there and
+// `*final_system` the full system at it; false with everything as it was.
 constexpr double kNearNull = 0.01;
+constexpr double kNullWindow = 0.25;  // Beyond it the standard deviation is not computed.
+
+// Whether the data barely determine the coefficient c at the loose solve's point: it is
+// within 3 standard deviations of `value`, or its standard deviation exceeds
+// kUndeterminedSigma (a flat valley: ds on a 65-degree lens, xi = -0.198 +- 0.066 from 40
+// views, where a 150-degree lens gives -0.202 +- 0.004), or there is no covariance.
+constexpr double kUndeterminedSigma = 0.02;
+
+bool barely_determined(const std::vector<View>& views, const CalibrationOptions& options,
+                        const Eigen::MatrixXd& basis, const std::vector<UsableView>& usable,
+                        const ModelParams& camera, int c, double value) {
+  const ReducedSystem system = reduced_system(camera, usable, views, basis, options.num_threads);
+  if (!system.ok) return false;
+  const CovarianceResult cov = invert_reduced(system, basis);
+  if (!cov.ok) return true;
+  const double dof = 2.0 * count_inliers(usable) - static_cast<double>(basis.cols()) -
+                     6.0 * static_cast<double>(usable.size());
+  if (!(dof > 0.0)) return false;
+  const double variance =
+      system.ssr / dof * (basis.row(c) * cov.covariance_tangent * basis.row(c).transpose())(0, 0);
+  const double sigma = std::sqrt(std::max(variance, 0.0));
+  return sigma > kUndeterminedSigma || std::abs(camera.params[c] - value) <= 3.0 * sigma;
+}
+
+// Whether the camera's null coefficient is free and within kNearNull of its null value
+// or, with `or_undetermined`, barely determined within kNullWindow of it.
+bool near_null_value(const std::vector<View>& views, const CalibrationOptions& options,
+                     const Eigen::MatrixXd& basis, const std::vector<UsableView>& usable,
+                     const ModelParams& camera, bool or_undetermined) {
+  const ModelInfo& info = model_info(camera.model);
+  const int c = info.first_order_null_coefficient;
+  if (c < 0 || c >= basis.rows() || basis.row(c).isZero()) return false;
+  const double distance = std::abs(camera.params[c] - info.first_order_null_value);
+  if (distance <= kNearNull) return true;
+  return or_undetermined && distance <= kNullWindow &&
+         barely_determined(views, options, basis, usable, camera, c, info.first_order_null_value);
+}
 
 bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptions& options,
                           const Eigen::MatrixXd& basis, std::vector<UsableView>* usable,
                           ModelParams* camera, std::optional<ReducedSystem>* final_system,
                           int* iterations) {
+  if (!near_null_value(views, options, basis, *usable, *camera, false)) return false;
   const ModelInfo& info = model_info(camera->model);
   const int c = info.first_order_null_coefficient;
-  if (c < 0 || std::abs(camera->params[c] - info.first_order_null_value) > kNearNull) {
-    return false;
-  }
   std::vector<int> kept;
   for (int col = 0; col < basis.cols(); ++col) {
     if (basis(c, col) == 0.0) kept.push_back(col);
@@ -73,6 +113,8 @@ bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptio
   for (size_t col = 0; col < kept.size(); ++col) held.col(static_cast<int>(col)) = basis.col(kept[col]);
   const ModelParams start_camera = *camera;
   const std::vector<UsableView> start_usable = *usable;
+  double start_ssr = 0.0;
+  for (const UsableView& u : *usable) start_ssr += view_ssr(*camera, u, views[u.index]);
   const auto give_up = [&] {
     *camera = start_camera;
     *usable = start_usable;
@@ -87,7 +129,7 @@ bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptio
     return give_up();
   }
   ReducedSystem full = reduced_system(*camera, *usable, views, basis, options.num_threads);
-  if (!full.ok) return give_up();
+  if (!full.ok || !(full.ssr <= start_ssr)) return give_up();
   const int k = static_cast<int>(basis.cols());
   Eigen::VectorXd scale(k);
   for (int i = 0; i < k; ++i) scale[i] = full.S(i, i) > 0.0 ? 1.0 / std::sqrt(full.S(i, i)) : 0.0;
@@ -117,6 +159,50 @@ bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptio
   return true;
 }
 
+// Above this many views the loose solve starts from a fit of a spread sample of
+// kSampleViews of them: the camera then starts next to its minimum, and the iterations over
+// every view (each a pass over all the points) are those of the poses and the last digits,
+// about as many for 10,000 views as for 300 (docs/method.md, "Many views: a sample first").
+constexpr size_t kSampleAbove = 200;
+constexpr size_t kSampleViews = 40;
+
+// The loose fit of the camera on a spread sample of the views, then every view's pose
+// from its bearings under that camera. True with `*camera` and the poses moved when the
+// sample's fit converged and every pose was found with a finite cost; false with
+// everything as it was. `*iterations`: the sample fit's.
+bool fit_sample_first(const std::vector<View>& views, const CalibrationOptions& options,
+                      const Eigen::MatrixXd& basis, std::vector<UsableView>* usable,
+                      ModelParams* camera, int* iterations) {
+  if (usable->size() <= kSampleAbove) return false;
+  std::vector<UsableView> sample;
+  for (size_t v : spread_sample(usable->size(), kSampleViews)) sample.push_back((*usable)[v]);
+  ModelParams fitted = *camera;
+  {
+    Refinement refinement(views, basis, options, &sample, &fitted);
+    const ceres::Solver::Summary summary = refinement.solve(false);
+    *iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+    if (summary.termination_type != ceres::CONVERGENCE || !fitted.params.allFinite()) return false;
+  }
+  // Where the sample barely determines the null coefficient near its null value (ds on a
+  // narrow lens), the cost is a flat valley along it, and wherever the sample's loose solve
+  // stopped in it is no better a start than the initial camera: the full solve starts from
+  // that.
+  if (near_null_value(views, options, basis, sample, fitted, true)) return false;
+  std::vector<UsableView> posed = *usable;
+  std::vector<char> ok(posed.size(), 0);
+  parallel_over_views(posed.size(), options.num_threads, [&](int, size_t begin, size_t end) {
+    for (size_t v = begin; v < end; ++v) {
+      UsableView& u = posed[v];
+      ok[v] = pose_from_bearings(fitted, views[u.index], &u.T_cam_board) &&
+              std::isfinite(view_ssr(fitted, u, views[u.index]));
+    }
+  });
+  if (std::find(ok.begin(), ok.end(), 0) != ok.end()) return false;
+  *camera = fitted;
+  *usable = std::move(posed);
+  return true;
+}
+
 }  // namespace
 
 RefinementOutcome refine_with_outliers(const std::vector<View>& views,
@@ -125,6 +211,11 @@ RefinementOutcome refine_with_outliers(const std::vector<View>& views,
                                        std::vector<UsableView>* usable, ModelParams* camera,
                                        CalibrationResult* result) {
   RefinementOutcome outcome;
+  int sample_iterations = 0;
+  if (fit_sample_first(views, options, basis, usable, camera, &sample_iterations)) {
+    result->stages.push_back({"sample of " + std::to_string(kSampleViews) + " views",
+                              total_rms(*camera, *usable, views)});
+  }
   auto refinement = std::make_unique<Refinement>(views, basis, options, usable, camera);
   // Least squares first: on data without outliers (the common case) its result is the
   // answer, and every further solve costs a Ceres preprocessing pass. Ceres to loose

@@ -5,10 +5,12 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "camcalib/calibrate.h"
 #include "camcalib/camera.h"
+#include "camcalib/models/models.h"
 #include "camcalib/se3.h"
 
 namespace camcalib::testing {
@@ -117,6 +119,31 @@ inline SyntheticScene make_scene(const Camera& camera, const SyntheticOptions& o
     scene.views_clean.push_back(std::move(clean));
   }
   return scene;
+}
+
+/// A 1280 x 960 camera of a wide model (kb4, ds, eucm) whose diagonal field of view is
+/// `fov_deg`, with coefficients typical of such lenses (ds and eucm near what basalt fits to
+/// the TUM-VI and EuRoC fisheyes): the focal length puts the ray at half the field of view on
+/// the image corner, fx 0.5% above fy.
+inline Camera wide_camera(CameraModel model, double fov_deg) {
+  const ModelInfo& info = model_info(model);
+  CameraParams p = CameraParams::Zero(info.num_params);
+  p[kCx] = 640.5;
+  p[kCy] = 478.2;
+  const std::pair<const char*, double> typical[] = {{"k1", 0.02}, {"k2", -0.005}, {"k3", 0.001},
+                                                    {"k4", -0.0002}, {"xi", -0.2}, {"alpha", 0.6},
+                                                    {"beta", 1.1}};
+  for (const auto& [name, value] : typical) {
+    if (info.index_of(name) >= 0) p[info.index_of(name)] = value;
+  }
+  p[kFx] = p[kFy] = 1.0;
+  const double half = 0.5 * fov_deg * M_PI / 180.0;
+  Eigen::Vector2d pixel;
+  Camera(model, p).project(Eigen::Vector3d(std::sin(half), 0.0, std::cos(half)), &pixel);
+  const double f = std::hypot(639.5, 479.5) / (pixel.x() - p[kCx]);
+  p[kFx] = 1.005 * f;
+  p[kFy] = f;
+  return Camera(model, p, 1280, 960);
 }
 
 /// Views of a board spread over a wide field of view: each board centre lies in a random

@@ -1,0 +1,135 @@
+// The refinement of many views (src/pipeline/outliers.cc): above 200 views it starts from
+// a fit of a spread sample of 40 of them, every pose then found anew under that camera. The
+// start must not change the end: the truth without noise, and with noise the minimum over
+// every view (a Gauss-Newton step from the result predicts no decrease).
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <gtest/gtest.h>
+
+#include "camcalib/calibrate.h"
+#include "camcalib/models/models.h"
+#include "pipeline/covariance.h"
+#include "support/synthetic.h"
+
+namespace camcalib {
+namespace {
+
+// 300 views of an 8 x 11 board: the default pinhole camera (about 65 degrees across) for
+// pinhole-radtan, else a 150-degree camera of the model with boards across its field.
+testing::SyntheticScene scene(CameraModel model, double fov_deg, double noise_px,
+                              int num_views = 300) {
+  testing::SyntheticOptions so;
+  so.num_views = num_views;
+  so.noise_px = noise_px;
+  so.seed = 11;
+  if (fov_deg == 0.0) return testing::make_scene(testing::default_synthetic_camera(), so);
+  so.distance = 1.2;
+  const Camera camera = testing::wide_camera(model, fov_deg);
+  return testing::make_wide_scene(camera, so,
+                                  0.95 * std::min(0.5 * fov_deg * M_PI / 180.0, camera.max_angle()));
+}
+
+CalibrationOptions options_for(CameraModel model) {
+  CalibrationOptions options;
+  options.model = model;
+  options.image_width = 1280;
+  options.image_height = 960;
+  return options;
+}
+
+bool has_stage(const CalibrationResult& result, const std::string& name) {
+  for (const StageReport& stage : result.stages) {
+    if (stage.name == name) return true;
+  }
+  return false;
+}
+
+struct Case {
+  CameraModel model;
+  double fov_deg;
+};
+const Case kCases[] = {{CameraModel::kPinholeRadtan, 0.0},
+                       {CameraModel::kKb4, 150.0},
+                       {CameraModel::kDoubleSphere, 150.0},
+                       {CameraModel::kEucm, 150.0}};
+
+TEST(RefinementTest, ManyViewsStartFromASampleAndRecoverTheTruthExactly) {
+  for (const Case& c : kCases) {
+    SCOPED_TRACE(model_info(c.model).name);
+    const testing::SyntheticScene s = scene(c.model, c.fov_deg, 0.0);
+    ASSERT_EQ(s.views.size(), 300u);
+    const CalibrationResult result = calibrate(s.views, options_for(c.model));
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_TRUE(has_stage(result, "sample of 40 views"));
+    EXPECT_LT(result.rms_px, 1e-6);
+    for (int i = 0; i < result.camera.num_params(); ++i) {
+      const double truth = s.camera.params()[i];
+      EXPECT_NEAR(result.camera.params()[i], truth, 1e-7 * std::max(1.0, std::abs(truth)))
+          << result.camera.param_name(i);
+    }
+  }
+}
+
+// The Newton decrement b^T S^-1 b of the reduced system at the result: the decrease of the
+// sum of squares a Gauss-Newton step predicts. The loose solve's tolerance (1e-8 relative)
+// leaves about 1e-8 of the sum; the result must be far below that.
+TEST(RefinementTest, ManyNoisyViewsEndAtTheMinimumOfAllOfThem) {
+  for (const Case& c : kCases) {
+    SCOPED_TRACE(model_info(c.model).name);
+    const testing::SyntheticScene s = scene(c.model, c.fov_deg, 0.3);
+    const CalibrationResult result = calibrate(s.views, options_for(c.model));
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_TRUE(has_stage(result, "sample of 40 views"));
+    std::vector<detail::UsableView> usable;
+    for (size_t v = 0; v < result.views.size(); ++v) {
+      const ViewResult& vr = result.views[v];
+      if (!vr.used) continue;
+      detail::UsableView u;
+      u.index = static_cast<int>(v);
+      u.T_cam_board = vr.T_cam_board;
+      u.inlier.assign(s.views[v].board_points.size(), 1);
+      for (int i : vr.outlier_indices) u.inlier[static_cast<size_t>(i)] = 0;
+      usable.push_back(u);
+    }
+    const int n = result.camera.num_params();
+    std::vector<int> free;
+    for (int i = 0; i < n; ++i) {
+      if (result.estimated[static_cast<size_t>(i)]) free.push_back(i);
+    }
+    Eigen::MatrixXd basis = Eigen::MatrixXd::Zero(n, static_cast<int>(free.size()));
+    for (size_t j = 0; j < free.size(); ++j) basis(free[j], static_cast<int>(j)) = 1.0;
+    const detail::ModelParams camera{c.model, result.camera.params()};
+    const detail::ReducedSystem system = detail::reduced_system(camera, usable, s.views, basis, 1);
+    ASSERT_TRUE(system.ok);
+    EXPECT_NEAR(system.ssr / result.num_points, result.rms_px * result.rms_px, 1e-12);
+    const double decrement = system.b.dot(system.S.ldlt().solve(system.b));
+    EXPECT_LT(decrement, 1e-11 * system.ssr) << "the result is not the minimum over all views";
+  }
+}
+
+// ds on a narrow lens (65 degrees) barely determines xi (models/double_sphere.h): a flat
+// valley, where a sample of 40 views gives xi = -0.198 +- 0.066 and its fit is no better a
+// start than the initial camera; the sample is not used.
+TEST(RefinementTest, ASampleThatCannotTellTheNullCoefficientIsNotTheStart) {
+  testing::SyntheticOptions so;
+  so.num_views = 300;
+  so.noise_px = 0.3;
+  so.seed = 6;
+  const Camera pinhole = testing::default_synthetic_camera();
+  CameraParams p = CameraParams::Zero(DoubleSphereModel::kNumParams);
+  p.head<5>() = pinhole.params().head<5>();
+  p[DoubleSphereModel::kXi] = 0.1;
+  p[DoubleSphereModel::kAlpha] = 0.58;
+  const testing::SyntheticScene s =
+      testing::make_scene(Camera(CameraModel::kDoubleSphere, p, 1280, 960), so);
+  const CalibrationResult result = calibrate(s.views, options_for(CameraModel::kDoubleSphere));
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_FALSE(has_stage(result, "sample of 40 views"));
+  EXPECT_NEAR(result.rms_px, 0.3 * std::sqrt(2.0), 0.02);  // per point: two axes
+}
+
+}  // namespace
+}  // namespace camcalib
