@@ -429,6 +429,9 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
     if (held_cov.ok) {
       cov = held_cov;
       cov_basis = held;
+      // J has the rank of the held problem: p, and the degrees of freedom 2N - p, count
+      // the directions the data determine.
+      result.num_free_parameters = static_cast<int>(held.cols()) + 6 * result.num_used_views;
       const std::string& name = info.param_names[static_cast<size_t>(null_coefficient)];
       result.warnings.push_back(
           name + " ended at " + format_px(camera.params[null_coefficient]) + ": " +

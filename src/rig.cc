@@ -1228,6 +1228,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       if (held_system.ok && invert(held_system.S, &inverse, &held_weakest)) {
         inverted = true;
         system = std::move(held_system);
+        result.num_free_parameters = held_size + 6 * used_frames;  // J's rank (calibrate())
         for (size_t c = 0; c < num_cameras; ++c) {
           cameras[c].basis = held[c].basis;
           cameras[c].offset = held[c].offset;

@@ -119,6 +119,9 @@ TEST(InitialiseTest, DoubleSphereMinimumOnXiZeroIsReportedWithAWarning) {
   const CalibrationResult held = calibrate(set.views, options);
   ASSERT_TRUE(held.ok()) << held.message;
   EXPECT_NEAR(held.rms_px, r.rms_px, 1e-6 * r.rms_px);
+  // J's rank is the held problem's: the same free parameters in the degrees of freedom.
+  EXPECT_EQ(r.num_free_parameters, held.num_free_parameters);
+  EXPECT_EQ(r.num_used_views, held.num_used_views);
   for (int i : {int{kFx}, int{kFy}, int{kCx}, int{kCy}, int{DoubleSphereModel::kAlpha}}) {
     EXPECT_NEAR(held.std_dev[i], r.std_dev[i], 0.02 * r.std_dev[i]) << i;
   }

@@ -166,7 +166,9 @@ struct CalibrationResult {
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxCameraParams,
                 kMaxCameraParams>
       covariance;
-  int num_free_parameters = 0;  ///< p: estimated camera parameters + 6 per used view.
+  /// p: estimated camera parameters + 6 per used view (without a coefficient that ended on
+  /// its first-order null value, which J^T J does not see: the warning says so).
+  int num_free_parameters = 0;
   /// The per-axis pixel noise sigma = sqrt(SSR / (2 N - p)) (px) that scales `covariance`
   /// and projection_uncertainty() (camcalib/uncertainty.h); 0 without redundancy.
   double pixel_noise_px = 0.0;
