@@ -1,5 +1,5 @@
 # calib_app: flags -> camcalib::io / camcalib::calibrate calls -> summary and files.
-add_executable(calib_app calib_app.cc rig_command.cc)
+add_executable(calib_app calib_app.cc image_files.cc rig_command.cc)
 target_link_libraries(calib_app PRIVATE camcalib::io CLI11::CLI11)
 target_compile_options(calib_app PRIVATE ${CAMCALIB_WARNINGS})
 # Where `cmake --install` puts docs/*.md (cmake/camcalibInstall.cmake), for --help: the

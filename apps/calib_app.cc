@@ -31,7 +31,6 @@
 #include <string>
 #include <vector>
 
-#include <glob.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -50,11 +49,14 @@
 #include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
 #include "positive.h"
+#include "image_files.h"
 #include "rig_command.h"
 
 namespace {
 
 using namespace camcalib;
+using app::ImageFiles;
+using app::resolve_images;
 
 // Exit codes, documented in --help and docs/calib_app.md.
 enum ExitCode : int {
@@ -979,68 +981,6 @@ InputViews load_corner_views(const AppOptions& options) {
     input.notes.push_back((std::filesystem::path(options.corners_dir) / note).string());
   }
   return input;
-}
-
-bool has_glob_characters(const std::string& text) {
-  return text.find_first_of("*?[") != std::string::npos;
-}
-
-// The images --images names: one directory (read by detect_corners_in_dir()), or files,
-// given one by one or as a glob pattern that calib_app expands (quoted, so that the shell
-// leaves it, as OpenCV's calibration sample takes 'left*.jpg').
-struct ImageFiles {
-  bool directory = false;            // images[0] is a directory to read.
-  std::vector<std::string> paths;    // Otherwise: the files, in order.
-  std::vector<std::string> notes;    // Glob matches that are not images (full paths).
-  std::optional<IoError> error;
-};
-
-ImageFiles resolve_images(const std::vector<std::string>& images) {
-  ImageFiles files;
-  std::error_code ec;
-  if (images.size() == 1 && std::filesystem::is_directory(images[0], ec)) {
-    files.directory = true;
-    return files;
-  }
-  if (images.size() == 1 && has_glob_characters(images[0]) &&
-      !std::filesystem::exists(images[0], ec)) {
-    const std::string& pattern = images[0];
-    glob_t matches{};
-    const int status = ::glob(pattern.c_str(), 0, nullptr, &matches);
-    std::vector<std::string> paths;
-    for (std::size_t i = 0; status == 0 && i < matches.gl_pathc; ++i) paths.emplace_back(matches.gl_pathv[i]);
-    ::globfree(&matches);
-    if (status == GLOB_NOMATCH || (status == 0 && paths.empty())) {
-      files.error = IoError{pattern, 0, "no file matches the pattern"};
-      return files;
-    }
-    if (status != 0) {
-      files.error = IoError{pattern, 0, "cannot expand the pattern (a directory cannot be read)"};
-      return files;
-    }
-    std::sort(paths.begin(), paths.end(), natural_less);
-    for (const std::string& path : paths) {
-      std::error_code status_ec;
-      if (!std::filesystem::is_regular_file(path, status_ec)) continue;  // As in a directory.
-      if (is_image_file_name(path)) {
-        files.paths.push_back(path);
-      } else {
-        files.notes.push_back(path + ": not an image file by its extension; not read");
-      }
-    }
-    if (files.paths.empty()) {
-      files.error = IoError{pattern, 0, "no image file (.jpg, .png, .bmp, .tif, .pgm, ...) matches the pattern"};
-    }
-    return files;
-  }
-  // A single name that is not an image file is meant as a directory: say what is wrong
-  // with it as such ("cannot read the directory: No such file or directory").
-  if (images.size() == 1 && !is_image_file_name(images[0])) {
-    files.directory = true;
-    return files;
-  }
-  files.paths = images;
-  return files;
 }
 
 InputViews load_image_views(const AppOptions& options) {

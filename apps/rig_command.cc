@@ -24,6 +24,7 @@
 #include "camcalib/io/report.h"
 #include "camcalib/rig.h"
 #include "camcalib/version.h"
+#include "image_files.h"
 #include "positive.h"
 
 namespace camcalib::app {
@@ -91,7 +92,9 @@ int run_rig(int argc, char** argv) {
                "calib_app rig"};
   RigAppOptions o;
   app.add_option("--corners", o.corners, "NAME=DIR: a camera's corner files (reference first)");
-  app.add_option("--images", o.images, "NAME=DIR: a camera's images (reference first)");
+  app.add_option("--images", o.images,
+                 "NAME=DIR or NAME='PATTERN': a camera's images, a directory or a quoted glob "
+                 "pattern ('img/left*.jpg'; reference first)");
   app.add_option("--pattern", o.pattern, "COLSxROWS inner corners, with --images");
   app.add_option("--square", o.square, "Side of a board square (the unit of the translations)")
       ->check(positive_number());
@@ -302,7 +305,19 @@ int run_rig(int argc, char** argv) {
     } else {
       DetectOptions detect_options;
       detect_options.num_threads = o.threads;
-      DetectDirResult found = detect_corners_in_dir(camera.dir, cv::Size(pattern_cols, pattern_rows), o.square, detect_options);
+      // NAME=DIR, or NAME='PATTERN' (a quoted glob, as for one camera's --images).
+      const ImageFiles files = resolve_images({camera.dir});
+      if (files.error) {
+        errors.push_back(*files.error);
+        continue;
+      }
+      if (!o.quiet) {
+        for (const std::string& note : files.notes) std::cerr << "calib_app: note: " << note << "\n";
+      }
+      const cv::Size pattern(pattern_cols, pattern_rows);
+      DetectDirResult found =
+          files.directory ? detect_corners_in_dir(camera.dir, pattern, o.square, detect_options)
+                          : detect_corners_in_files(files.paths, camera.dir, pattern, o.square, detect_options);
       for (IoError& e : found.errors) errors.push_back(std::move(e));
       if (!o.quiet) {
         for (const IoError& w : found.warnings) std::cerr << "calib_app: warning: " << w.to_string() << "\n";

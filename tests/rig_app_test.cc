@@ -356,6 +356,36 @@ TEST(RigAppTest, APatternSmallerThanTheBoardIsWarnedAboutPerCamera) {
   EXPECT_THAT(right_pattern.err, Not(HasSubstr("goes on past")));
 }
 
+// NAME='PATTERN': a quoted glob, as one camera's --images takes; the same rig as from the
+// directories. A pattern that matches nothing is an input error naming it, nothing written.
+TEST(RigAppTest, ImagesMayBeGivenAsGlobPatterns) {
+  TempDir tmp;
+  const std::string left = sample_images(tmp, "left", false), right = sample_images(tmp, "right", false);
+  const std::string from_dirs = tmp.file("dirs.json"), from_globs = tmp.file("globs.json");
+  const RunResult dirs = run_app(tmp, {"rig", "--images", "left=" + left, "--images", "right=" + right,
+                                       "--pattern", "9x6", "--square", "25", "--threads", "1",
+                                       "--output", from_dirs});
+  ASSERT_EQ(dirs.exit_code, 0) << dirs.err;
+  const RunResult globs = run_app(tmp, {"rig", "--images", "left=" + kLeftImages + "/left*.jpg", "--images",
+                                        "right=" + kRightImages + "/right*.jpg", "--pattern", "9x6",
+                                        "--square", "25", "--threads", "1", "--output", from_globs});
+  ASSERT_EQ(globs.exit_code, 0) << globs.err;
+  const auto summary_line = [](const std::string& out, const std::string& start) {
+    const size_t at = out.find(start);
+    return at == std::string::npos ? std::string("(none)") : out.substr(at, out.find('\n', at) - at);
+  };
+  for (const char* start : {"    baseline", "RMS reprojection error", "    translation"}) {
+    EXPECT_EQ(summary_line(globs.out, start), summary_line(dirs.out, start)) << start;
+    EXPECT_NE(summary_line(globs.out, start), "(none)") << start;
+  }
+  const std::string none = tmp.file("none.json");
+  const RunResult nothing = run_app(tmp, {"rig", "--images", "left=" + left + "/nothing*.jpg", "--images",
+                                          "right=" + right, "--pattern", "9x6", "--output", none});
+  EXPECT_EQ(nothing.exit_code, 3) << nothing.err;
+  EXPECT_THAT(nothing.err, HasSubstr("nothing*.jpg: no file matches the pattern"));
+  EXPECT_FALSE(fs::exists(none));
+}
+
 // Corner files turned as the images are: (u, v) of a W x H image -> (H - 1 - v, u).
 std::string turned_corners(const TempDir& tmp, const std::string& from, const std::string& side) {
   const std::string dir = tmp.subdir(side + "_corners");
