@@ -15,6 +15,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "camcalib/io/charuco.h"
 #include "camcalib/io/corner_io.h"
 #include "camcalib/io/detect.h"
 #include "camcalib/io/rectify.h"
@@ -71,7 +72,8 @@ bool parse_size(const std::string& text, int* w, int* h) {
 struct RigAppOptions {
   std::vector<std::string> corners, images, models, sizes, guesses;
   std::string pattern, match = "name", output, format, distortion, report;
-  double square = 1.0;
+  std::string target = "chessboard", dictionary = "DICT_5X5_100", detector;
+  double square = 1.0, marker = 0.0;
   bool fix_intrinsics = false, keep_outliers = false, quiet = false, verbose = false;
   int threads = 0;
 };
@@ -95,7 +97,17 @@ int run_rig(int argc, char** argv) {
   app.add_option("--images", o.images,
                  "NAME=DIR or NAME='PATTERN': a camera's images, a directory or a quoted glob "
                  "pattern ('img/left*.jpg'; reference first)");
-  app.add_option("--pattern", o.pattern, "COLSxROWS inner corners, with --images");
+  app.add_option("--pattern", o.pattern,
+                 "COLSxROWS, with --images: a chessboard's inner corners, a ChArUco board's squares");
+  app.add_option("--target", o.target,
+                 "With --images: the board, chessboard or charuco (an OpenCV ChArUco board: "
+                 "needs --marker; partial views are used)")
+      ->check(CLI::IsMember({"chessboard", "charuco", "circles", "acircles"}));
+  app.add_option("--marker", o.marker, "With --target charuco: the side of a marker, in the unit of --square")
+      ->check(positive_number());
+  app.add_option("--dictionary", o.dictionary, "With --target charuco: the markers' cv::aruco dictionary");
+  app.add_option("--detector", o.detector, "With --images and a chessboard: auto (default), sb or classic")
+      ->check(CLI::IsMember({"auto", "sb", "classic"}));
   app.add_option("--square", o.square, "Side of a board square (the unit of the translations)")
       ->check(positive_number());
   app.add_option("--model", o.models, "[NAME=]MODEL: lens model per camera, or one for all");
@@ -135,13 +147,56 @@ int run_rig(int argc, char** argv) {
   }
   const bool from_images = !o.images.empty();
   if (from_images && o.pattern.empty()) {
-    print_error("--images needs the chessboard's inner corners: give --pattern COLSxROWS");
+    print_error("--images needs --pattern COLSxROWS: a chessboard's inner corners, a ChArUco board's squares");
     return kExitUsage;
   }
   int pattern_cols = 0, pattern_rows = 0;
   if (from_images && !parse_size(o.pattern, &pattern_cols, &pattern_rows)) {
     print_error("--pattern " + o.pattern + ": expected COLSxROWS, e.g. 9x6");
     return kExitUsage;
+  }
+  const auto given = [&](const char* flag) { return app.get_option(flag)->count() > 0; };
+  if (o.target == "circles" || o.target == "acircles") {
+    print_error("--target " + o.target + ": calib_app rig takes chessboards and ChArUco boards; for a "
+                "circle grid, detect each camera's centres with calib_app --images ... --target " +
+                o.target + " --save-corners DIR, then give the directories with --corners");
+    return kExitUsage;
+  }
+  if (!from_images) {
+    for (const char* flag : {"--target", "--marker", "--dictionary", "--detector"}) {
+      if (given(flag)) {
+        print_error(std::string(flag) + " goes with --images (corner files hold the corners found)");
+        return kExitUsage;
+      }
+    }
+  }
+  std::optional<CharucoBoard> charuco;
+  if (o.target == "charuco") {
+    if (!given("--marker")) {
+      print_error("--target charuco needs --marker SIZE, the side of a marker in the unit of --square");
+      return kExitUsage;
+    }
+    if (given("--detector")) {
+      print_error("--detector goes with --target chessboard");
+      return kExitUsage;
+    }
+    CharucoBoard board;
+    board.squares_x = pattern_cols;
+    board.squares_y = pattern_rows;
+    board.marker = o.marker / o.square;
+    board.dictionary = o.dictionary;
+    if (const std::optional<std::string> why = check_charuco_board(board)) {
+      print_error("--target charuco: " + *why);
+      return kExitUsage;
+    }
+    charuco = board;
+  } else {
+    for (const char* flag : {"--marker", "--dictionary"}) {
+      if (given(flag)) {
+        print_error(std::string(flag) + " goes with --target charuco");
+        return kExitUsage;
+      }
+    }
   }
   std::vector<CameraInput> cameras;
   std::map<std::string, size_t> index;
@@ -305,6 +360,10 @@ int run_rig(int argc, char** argv) {
     } else {
       DetectOptions detect_options;
       detect_options.num_threads = o.threads;
+      detect_options.charuco = charuco;
+      detect_options.detector = o.detector == "sb"        ? ChessboardDetector::kSectorBased
+                                : o.detector == "classic" ? ChessboardDetector::kClassic
+                                                          : ChessboardDetector::kAuto;
       // NAME=DIR, or NAME='PATTERN' (a quoted glob, as for one camera's --images).
       const ImageFiles files = resolve_images({camera.dir});
       if (files.error) {
@@ -329,8 +388,9 @@ int run_rig(int argc, char** argv) {
       }
       camera.views = std::move(found.views);
       camera.files = std::move(found.files);
-      camera.rows = pattern_rows;
-      camera.cols = pattern_cols;
+      // A ChArUco board's views are partial, in the point format: no grid.
+      camera.rows = charuco ? 0 : pattern_rows;
+      camera.cols = charuco ? 0 : pattern_cols;
       if (camera.image_width > 0 && found.image_width > 0 &&
           (camera.image_width != found.image_width || camera.image_height != found.image_height)) {
         errors.push_back({camera.dir, 0, "the images are " + std::to_string(found.image_width) + " x " +

@@ -259,6 +259,73 @@ TEST(charuco, CalibAppCalibratesAndItsCornerFilesReadBack) {
   }
 }
 
+// calib_app rig on ChArUco images: a stereo pair 3 board units apart (the right camera
+// turned 4 degrees about y), the same 16 board poses (half of them partial views at the
+// left image's edges, where the right camera sees less or none of the board). The
+// baseline comes back within 4 standard deviations; usage errors for the flags that do not
+// fit the target.
+TEST(charuco, CalibAppRigCalibratesAStereoPairFromPartialViews) {
+  testing::TempDir tmp;
+  const Camera camera = truth_camera();
+  const CharucoBoard b = board_spec();
+  const testing::Chessboard g = render_geometry(b);
+  testing::RenderOptions o;
+  o.px_per_square = kPx;
+  o.blur_sigma_px = 0.8;
+  const cv::Mat texture = texture_of(b, o);
+  const testing::ChessboardRenderer renderer(camera, o);
+  const SE3 T_right_left(Eigen::Quaterniond(Eigen::AngleAxisd(4.0 * M_PI / 180, Eigen::Vector3d::UnitY())),
+                         Eigen::Vector3d(-3.0, 0.0, 0.0));
+  const double tilts[8][2] = {{25, 0}, {-25, 0}, {0, 25}, {0, -25}, {15, 15}, {-15, 15}, {15, -15}, {-15, -15}};
+  const Eigen::Vector2d mid(0.5 * kWidth, 0.5 * kHeight);
+  const Eigen::Vector2d offsets[8] = {{-60, -40}, {60, 40}, {-60, 40}, {60, -40}, {0, 0}, {30, -30}, {-30, 30}, {0, 50}};
+  const Eigen::Vector2d near[8] = {{40, 40}, {kWidth - 40.0, 40}, {40, kHeight - 40.0},
+                                   {kWidth - 40.0, kHeight - 40.0}, {0.5 * kWidth, 20},
+                                   {0.5 * kWidth, kHeight - 20.0}, {20, 0.5 * kHeight},
+                                   {kWidth - 20.0, 0.5 * kHeight}};
+  const std::string left = tmp.subdir("left"), right = tmp.subdir("right");
+  for (int v = 0; v < 16; ++v) {
+    const SE3 T_left_board = v < 8 ? pose_at(camera, g, mid + offsets[v], 13.0, tilts[v][0], tilts[v][1])
+                                   : pose_at(camera, g, near[v - 8], 11.0, tilts[v - 8][0], tilts[v - 8][1]);
+    const std::string name = "/frame" + std::to_string(v) + ".png";
+    cv::imwrite(left + name, renderer.render(T_left_board, g, 200 + v, &texture).image);
+    cv::imwrite(right + name, renderer.render(T_right_left * T_left_board, g, 300 + v, &texture).image);
+  }
+  const std::string out = tmp.file("rig.json");
+  const std::vector<std::string> base = {"rig", "--images", "left=" + left, "--images", "right=" + right,
+                                         "--pattern", "11x8", "--square", "1"};
+  std::vector<std::string> args = base;
+  for (const char* a : {"--target", "charuco", "--marker", "0.75", "--threads", "1", "--output"}) args.push_back(a);
+  args.push_back(out);
+  const testing::RunResult run = testing::run_program(CALIB_APP_PATH, args, tmp.path().string());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json rig = nlohmann::json::parse(testing::read_text(out));
+  ASSERT_EQ(rig["cameras"].size(), 2u);
+  const nlohmann::json& pose = rig["cameras"][1]["T_cam_ref"];
+  const Eigen::Vector3d t(pose["tvec"][0].get<double>(), pose["tvec"][1].get<double>(),
+                          pose["tvec"][2].get<double>());
+  const double sd = pose["std_dev"]["translation"][0].get<double>();
+  EXPECT_GT(sd, 0.0);
+  EXPECT_NEAR(t.x(), -3.0, std::max(4.0 * sd, 1e-3)) << run.out;
+  EXPECT_LT(rig["rms_px"].get<double>(), 0.5);
+  // Some frames are seen by the left camera only (partial views the right one misses or
+  // sees too little of); they still count.
+  EXPECT_THAT(run.out, HasSubstr("calibrated 2 cameras"));
+
+  for (const std::vector<std::string>& extra : std::vector<std::vector<std::string>>{
+           {"--target", "charuco"},                                   // no --marker
+           {"--target", "charuco", "--marker", "0.75", "--detector", "sb"},
+           {"--marker", "0.75"},                                      // chessboard
+           {"--target", "circles"},
+           {"--target", "charuco", "--marker", "2"}}) {                // marker > square
+    std::vector<std::string> bad = base;
+    bad.insert(bad.end(), extra.begin(), extra.end());
+    const testing::RunResult r = testing::run_program(CALIB_APP_PATH, bad, tmp.path().string());
+    EXPECT_EQ(r.exit_code, 2) << extra[0] << " " << r.err;
+    EXPECT_THAT(r.err, HasSubstr("calib_app: error: "));
+  }
+}
+
 // calib_app board: a PNG to print, at the stated dpi (its pHYs chunk), found whole by
 // the detectors; bad flags are usage errors.
 TEST(charuco, CalibAppBoardWritesPrintablePictures) {
