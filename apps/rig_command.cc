@@ -157,9 +157,10 @@ int run_rig(int argc, char** argv) {
   }
   const auto given = [&](const char* flag) { return app.get_option(flag)->count() > 0; };
   if (o.target == "circles" || o.target == "acircles") {
-    print_error("--target " + o.target + ": calib_app rig takes chessboards and ChArUco boards; for a "
-                "circle grid, detect each camera's centres with calib_app --images ... --target " +
-                o.target + " --save-corners DIR, then give the directories with --corners");
+    print_error("--target " + o.target + ": calib_app rig takes chessboards and ChArUco boards, not circle "
+                "grids (corner files of circle centres, from calib_app --images ... --target " + o.target +
+                " --save-corners DIR, can be given with --corners, but the rig does not correct the "
+                "centres for the shift of a blob's centroid as one camera's --circle-radius does)");
     return kExitUsage;
   }
   if (!from_images) {
