@@ -728,6 +728,19 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
   calibrate_cmd->footer(calibrate_footer());
   add_calibrate_options(calibrate_cmd, options, &flags);
   CLI::App* undistort_cmd = add_undistort_command(&app, undistort_options);
+  // The commands run() dispatches before this parser (their own flags), listed in the help
+  // with the others; reached here only when something comes before them.
+  std::vector<CLI::App*> dispatched;
+  for (const auto& [name, what] : std::vector<std::pair<const char*, const char*>>{
+           {"rig", "Calibrate a rig of cameras and their poses"},
+           {"rectify", "Rectify a stereo pair's images"},
+           {"compare", "Compare calibrations of one camera"},
+           {"board", "Write a calibration target to print"}}) {
+    CLI::App* cmd = app.add_subcommand(name, what);
+    cmd->prefix_command();
+    cmd->allow_extras();
+    dispatched.push_back(cmd);
+  }
   app.require_subcommand(0, 1);
 
   try {
@@ -754,6 +767,15 @@ std::optional<int> parse_command_line(int argc, char** argv, AppOptions* options
                                                        : kProgram;
     std::cerr << "Run '" << name << " --help' for the options.\n";
     return kExitUsage;
+  }
+
+  for (const CLI::App* cmd : dispatched) {
+    if (cmd->parsed()) {
+      print_error("'" + cmd->get_name() + "' must come first, with its own flags after it: calib_app " +
+                  cmd->get_name() + " [OPTIONS]");
+      std::cerr << "Run 'calib_app " << cmd->get_name() << " --help' for the options.\n";
+      return kExitUsage;
+    }
   }
 
   // Checks that involve several flags, before any file is read: one line saying what is

@@ -527,6 +527,15 @@ TEST(CalibApp, EachSubCommandHasItsOwnHelpWithItsExitCodes) {
     }
   }
   EXPECT_THAT(main_help.out, HasSubstr("Usage: calib_app [OPTIONS] [SUBCOMMAND]"));
+  // Every command is listed, also those with their own parser (rig, rectify, compare,
+  // board); one of them after another flag is a usage error saying it comes first.
+  for (const char* command : {"calibrate", "undistort", "rig", "rectify", "compare", "board"}) {
+    EXPECT_THAT(main_help.out, HasSubstr("\n  " + std::string(command) + " ")) << command;
+  }
+  const RunResult misplaced = run_app(tmp, {"--quiet", "rig", "--corners", "a=b"});
+  EXPECT_EQ(misplaced.exit_code, 2);
+  EXPECT_EQ(misplaced.err, "calib_app: error: 'rig' must come first, with its own flags after it: "
+                           "calib_app rig [OPTIONS]\nRun 'calib_app rig --help' for the options.\n");
   EXPECT_THAT(main_help.out, HasSubstr("calib_app calibrate --help,\ncalib_app undistort --help"));
   EXPECT_THAT(calibrate_help.out, HasSubstr("Usage: calib_app calibrate [OPTIONS]"));
   EXPECT_THAT(undistort_help.out, HasSubstr("Usage: calib_app undistort [OPTIONS]"));
