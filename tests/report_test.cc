@@ -33,6 +33,21 @@ TEST(Report, UncoveredCellsAreThoseNoCornerReached) {
   EXPECT_EQ(std::count(empty.begin(), empty.end(), true), 189);
 }
 
+// ds's centre is the pinhole of focal length fx / (1 + xi), not of fx: measured against
+// K() the map would show 25% of the radius at the centre (xi = -0.2) and a ring of zero
+// displacement. Against the lens's own centre it is 0 there and grows outwards.
+TEST(Report, DisplacementOfADoubleSphereLensIsMeasuredFromItsCentre) {
+  const Camera ds = testing::wide_camera(CameraModel::kDoubleSphere, 150.0);
+  const cv::Mat d = distortion_displacement(ds, cv::Size(1280, 960));
+  const int cx = 640, cy = 478;
+  EXPECT_LT(d.at<double>(cy, cx + 5), 1e-3);
+  double previous = d.at<double>(cy, cx + 20);
+  for (int x = cx + 60; x < 1280; x += 40) {
+    EXPECT_GT(d.at<double>(cy, x), previous) << x;
+    previous = d.at<double>(cy, x);
+  }
+}
+
 TEST(Report, DisplacementIsZeroWithoutDistortionAndGrowsOutwards) {
   Intrinsics K;
   K.fx = K.fy = 500.0;

@@ -515,19 +515,44 @@ cv::Mat draw_coverage(const std::vector<View>& views, const CalibrationResult& r
   return c.img;
 }
 
+namespace {
+
+// The pinhole camera the lens is at its centre: K() with the focal lengths (and skew) of
+// the projection's derivative on the optical axis. That is K() itself for every model whose
+// coefficients vanish to first order there; ds's is fx / (1 + xi), and a map against K()
+// would show a ring of zero displacement instead of the lens's distortion.
+Intrinsics central_pinhole(const Camera& camera) {
+  Intrinsics K = camera.intrinsics();
+  Eigen::Vector2d pixel;
+  Eigen::Matrix<double, 2, 3> J;
+  if (camera.project(Eigen::Vector3d(0.0, 0.0, 1.0), &pixel, &J) && J(0, 0) > 0.0 && J(1, 1) > 0.0) {
+    K.fx = J(0, 0);
+    K.fy = J(1, 1);
+    K.skew = J(0, 1);
+  }
+  return K;
+}
+
+// How far from p the central pinhole sees the ray the camera sees at p; 1e6 where there is
+// no such ray (outside the valid region, 90 degrees and more from the axis). Far beyond a
+// fold-over the polynomial explodes; a large finite value keeps the colour scale and the
+// contours meaningful.
+double displacement(const Camera& camera, const Intrinsics& K, const Eigen::Vector2d& p) {
+  Eigen::Vector3d bearing;
+  if (!camera.unproject(p, &bearing) || !(bearing.z() > 0.0)) return 1e6;
+  const double x = bearing.x() / bearing.z(), y = bearing.y() / bearing.z();
+  const double m = (Eigen::Vector2d(K.fx * x + K.skew * y + K.cx, K.fy * y + K.cy) - p).norm();
+  return std::isfinite(m) ? std::min(m, 1e6) : 1e6;
+}
+
+}  // namespace
+
 cv::Mat distortion_displacement(const Camera& camera, cv::Size image_size) {
+  const Intrinsics K = central_pinhole(camera);
   cv::Mat d(image_size, CV_64FC1);
   for (int y = 0; y < image_size.height; ++y) {
     double* row = d.ptr<double>(y);
-    for (int x = 0; x < image_size.width; ++x) {
-      const Eigen::Vector2d p(x, y);
-      Eigen::Vector2d ideal;
-      const double m = camera.undistort_pixel(p, &ideal) ? (ideal - p).norm()
-                                                         : std::numeric_limits<double>::infinity();
-      // Far beyond a fold-over the polynomial explodes; a large finite value keeps the
-      // colour scale and the contours meaningful.
-      row[x] = std::isfinite(m) ? std::min(m, 1e6) : 1e6;
-    }
+    for (int x = 0; x < image_size.width; ++x) row[x] = displacement(camera, K, Eigen::Vector2d(x, y));
   }
   return d;
 }
@@ -537,14 +562,11 @@ cv::Mat draw_distortion(const Camera& camera, cv::Size image_size, const std::ve
   const double s = frame_scale(image_size);
   const cv::Size shown(std::max(1, int(image_size.width * s)), std::max(1, int(image_size.height * s)));
   // Computed at the shown resolution (pixel centres mapped back to the image).
+  const Intrinsics K0 = central_pinhole(camera);
   cv::Mat d(shown, CV_64FC1);
   for (int y = 0; y < shown.height; ++y) {
     for (int x = 0; x < shown.width; ++x) {
-      const Eigen::Vector2d p((x + 0.5) / s - 0.5, (y + 0.5) / s - 0.5);
-      Eigen::Vector2d ideal;
-      const double m = camera.undistort_pixel(p, &ideal) ? (ideal - p).norm()
-                                                         : std::numeric_limits<double>::infinity();
-      d.at<double>(y, x) = std::isfinite(m) ? std::min(m, 1e6) : 1e6;
+      d.at<double>(y, x) = displacement(camera, K0, Eigen::Vector2d((x + 0.5) / s - 0.5, (y + 0.5) / s - 0.5));
     }
   }
   // Pixels whose ray the model cannot undistort (1e6, outside the valid region) are grey
@@ -597,7 +619,10 @@ cv::Mat draw_distortion(const Camera& camera, cv::Size image_size, const std::ve
          cv::Point(20, 40), 0.4);
   c.text("over the " + std::to_string(image_size.width) + " x " +
              std::to_string(image_size.height) +
-             " image; white lines: contours in px; x: principal point",
+             " image; white lines: contours in px; x: principal point" +
+             (std::abs(K0.fx - camera.intrinsics().fx) > 1e-9 * camera.intrinsics().fx
+                  ? "; ideal: the pinhole of the lens's centre, f " + fmt("%.1f", K0.fx) + ", " + fmt("%.1f", K0.fy)
+                  : std::string()),
          cv::Point(20, 57), 0.4);
   if (has_extrapolated) {
     for (std::size_t k = 0; k < hull.size(); ++k) {
@@ -680,15 +705,24 @@ cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult
     }
   }
   z_max = std::max(z_max, 1e-9) * 1.1;
-  // The field of view in X at depth z_max, when the image width is known.
+  // The field of view's edges in X-Z, when the image width is known: the bearings of the
+  // left and right borders of the principal row, through the lens model (a fisheye's reach
+  // 90 degrees and beyond). An edge within 70 degrees of the axis widens the picture to
+  // its reach at depth z_max; a wider one is drawn to the picture's border.
   const Intrinsics K = result.camera.intrinsics();
   const int width = result.camera.image_width();
-  double fov_left = 0, fov_right = 0;
-  if (width > 0 && K.fx > 0) {
-    fov_left = -(K.cx + 0.5) / K.fx * z_max;
-    fov_right = (width - 0.5 - K.cx) / K.fx * z_max;
-    x_min = std::min(x_min, fov_left);
-    x_max = std::max(x_max, fov_right);
+  std::vector<Eigen::Vector2d> edges;
+  for (const double u : {-0.5, width - 0.5}) {
+    Eigen::Vector3d bearing;
+    if (width <= 0 || !result.camera.unproject(Eigen::Vector2d(u, K.cy), &bearing)) continue;
+    const Eigen::Vector2d direction(bearing.x(), bearing.z());
+    if (!(direction.norm() > 0.0)) continue;
+    edges.push_back(direction.normalized());
+    if (edges.back().y() > std::cos(70.0 * M_PI / 180.0)) {
+      const double x = edges.back().x() / edges.back().y() * z_max;
+      x_min = std::min(x_min, x);
+      x_max = std::max(x_max, x);
+    }
   }
   const double pad = 0.05 * std::max(x_max - x_min, z_max);
   x_min -= pad;
@@ -703,9 +737,13 @@ cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult
   draw_axes(c, axes, "X (board units, right of the camera)", "Z (depth, board units)");
 
   const cv::Point2d camera = axes.to_px(0, 0);
-  if (width > 0 && K.fx > 0) {
-    dashed_line(img, camera, axes.to_px(fov_left, z_max), kGrey);
-    dashed_line(img, camera, axes.to_px(fov_right, z_max), kGrey);
+  for (const Eigen::Vector2d& d : edges) {  // Each edge to where it leaves the picture.
+    double t = std::numeric_limits<double>::infinity();
+    if (d.y() > 0.0) t = std::min(t, z_max / d.y());
+    if (d.y() < 0.0) t = std::min(t, pad / -d.y());
+    if (d.x() > 0.0) t = std::min(t, x_max / d.x());
+    if (d.x() < 0.0) t = std::min(t, x_min / d.x());
+    if (std::isfinite(t)) dashed_line(img, camera, axes.to_px(t * d.x(), t * d.y()), kGrey);
   }
   cv::circle(img, camera, 5, kBlack, cv::FILLED, cv::LINE_AA);
   const std::vector<cv::Scalar> colours = view_colours(result);
@@ -761,7 +799,7 @@ cv::Mat draw_board_poses(const std::vector<View>& views, const CalibrationResult
   const int bottom = axes.area.y + axes.area.height + 62;
   c.text(std::to_string(drawn) + " boards of the " + std::to_string(result.num_used_views) +
              " used views, numbered as in the table" +
-             (unnumbered > 0 ? "; " + std::to_string(unnumbered) + " numbers left out (no room)"
+             (unnumbered > 0 ? "; " + std::to_string(unnumbered) + (unnumbered == 1 ? " number" : " numbers") + std::string(" left out (no room)")
                              : std::string()),
          cv::Point(20, bottom), 0.4);
   return img;

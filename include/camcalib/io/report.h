@@ -105,8 +105,10 @@ cv::Mat draw_coverage(const std::vector<View>& views, const CalibrationResult& r
                       cv::Size image_size, int cols = 16, int rows = 12,
                       PictureText* text = nullptr);
 
-/// |undistort_pixel(p) - p| for each pixel p of the image, in pixels (how far from p a
-/// pinhole camera with the same K() sees the ray that this camera sees at p): CV_64FC1 of
+/// For each pixel p of the image, how far from p (in pixels) the pinhole camera the lens is
+/// at its centre sees the ray that this camera sees at p: K() with the focal lengths of the
+/// projection's derivative on the optical axis (K() for every model but ds, whose centre
+/// has fx / (1 + xi)); |undistort_pixel(p) - p| where that is K(). CV_64FC1 of
 /// `image_size`; 1e6 where the ray cannot be undistorted (outside the model's valid
 /// region, or 90 degrees and more from the optical axis).
 cv::Mat distortion_displacement(const Camera& camera, cv::Size image_size);
