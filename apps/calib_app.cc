@@ -973,6 +973,8 @@ struct InputViews {
   std::vector<std::string> notes;  // Files ignored.
   // From --images: the board looks larger than --pattern (DetectDirResult::pattern_warning).
   std::optional<IoError> pattern_warning;
+  // From --corners: grid headers that differ (CornerDirResult::grid_mismatch).
+  std::optional<IoError> grid_mismatch;
   // From --images only.
   std::vector<DetectedCorners> corners;  // Parallel to views.
   std::vector<std::string> image_files;  // Parallel to views.
@@ -998,6 +1000,7 @@ InputViews load_corner_views(const AppOptions& options) {
   input.board_rows = dir.rows;
   input.errors = std::move(dir.errors);
   input.warnings = std::move(dir.warnings);
+  input.grid_mismatch = std::move(dir.grid_mismatch);
   for (const std::string& note : dir.notes) {
     // Notes are "name: why"; show them with the directory, as the errors are.
     input.notes.push_back((std::filesystem::path(options.corners_dir) / note).string());
@@ -1179,6 +1182,7 @@ void print_summary(const AppOptions& options, const InputViews& input,
                                 " x " + std::to_string(options.pattern.height) + " circles"
           : input.board_cols > 0 ? std::to_string(input.board_cols) + " x " +
                                        std::to_string(input.board_rows) + " inner corners"
+          : input.grid_mismatch  ? std::string("grid size unknown (the corner files' grid headers differ)")
                                  : std::string("grid size unknown (point-format corner files)"))
       << (options.circles ? ", spacing " : ", square ")
       << (options.square_given ? format("%g", options.square)
@@ -1762,9 +1766,19 @@ int run(int argc, char** argv) {
     if (input.pattern_warning) {
       std::cerr << kProgram << ": warning: " << input.pattern_warning->to_string() << "\n";
     }
+    if (input.grid_mismatch) {
+      std::cerr << kProgram << ": warning: " << input.grid_mismatch->to_string() << "\n";
+    }
   }
   if (!input.errors.empty()) {
-    for (const IoError& e : input.errors) print_error(e.to_string());
+    // One line per bad file; past five (a wrong --image-size makes every file bad) the
+    // first five show what is wrong, and --verbose lists them all.
+    const std::size_t shown = options.verbose ? input.errors.size() : std::min<std::size_t>(5, input.errors.size());
+    for (std::size_t i = 0; i < shown; ++i) print_error(input.errors[i].to_string());
+    if (shown < input.errors.size()) {
+      print_error("... and " + std::to_string(input.errors.size() - shown) +
+                  " more files with errors (--verbose lists them)");
+    }
     return kExitInput;
   }
   if (input.image_width > 0 && options.image_width > 0 &&

@@ -440,6 +440,13 @@ TEST(CalibApp, CornersOutsideTheImageSizeExitThreeNamingFileAndLine) {
                                  "-0.5 <= v <= 639.5)"));
   EXPECT_EQ(run.out, "");
   EXPECT_FALSE(fs::exists(out));
+  // Every file is bad: five lines show it, then how many more (--verbose: all of them).
+  const RunResult small = run_app(tmp, {"--corners", kData, "--image-size", "320x240"});
+  EXPECT_EQ(small.exit_code, 3);
+  EXPECT_EQ(std::count(small.err.begin(), small.err.end(), '\n'), 6) << small.err;
+  EXPECT_THAT(small.err, HasSubstr("calib_app: error: ... and 8 more files with errors (--verbose lists them)\n"));
+  const RunResult all = run_app(tmp, {"--corners", kData, "--image-size", "320x240", "--verbose"});
+  EXPECT_EQ(std::count(all.err.begin(), all.err.end(), '\n'), 13) << all.err;
   // The right size calibrates.
   EXPECT_EQ(run_app(tmp, {"--corners", kData, "--image-size", "640x480", "--quiet"}).exit_code, 0);
 }

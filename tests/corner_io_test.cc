@@ -306,10 +306,20 @@ TEST(CornerIo, DirectoryReportsTheGridAllItsFilesShare) {
   write_text(differ + "/b.txt", "3,3\n0,0,1,1\n0,1,2,1\n1,0,1,2\n1,2,3,2\n");
   EXPECT_EQ(read_corner_dir(differ).rows, 0);
   EXPECT_EQ(read_corner_dir(differ).cols, 0);
+  // Said, naming the first file that differs and its header's line, not taken for files in
+  // the point format.
+  const CornerDirResult differing = read_corner_dir(differ);
+  ASSERT_TRUE(differing.ok());
+  ASSERT_TRUE(differing.grid_mismatch.has_value());
+  EXPECT_EQ(differing.grid_mismatch->to_string(),
+            differ + "/b.txt:1: its grid header says 3,3 (rows,cols) but a.txt's says 2,3: the files "
+                     "are of different boards, or a header is wrong");
+  EXPECT_FALSE(r.grid_mismatch.has_value());
   const std::string mixed = tmp.subdir("mixed");
   write_text(mixed + "/a.txt", grid);
   write_text(mixed + "/b.txt", four);
   EXPECT_EQ(read_corner_dir(mixed).cols, 0);
+  EXPECT_FALSE(read_corner_dir(mixed).grid_mismatch.has_value());
   const std::string points = tmp.subdir("points");
   write_text(points + "/a.txt", four);
   EXPECT_EQ(read_corner_dir(points).cols, 0);

@@ -3,6 +3,7 @@
 // start must not change the end: the truth without noise, and with noise the minimum over
 // every view (a Gauss-Newton step from the result predicts no decrease).
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "camcalib/calibrate.h"
 #include "camcalib/models/models.h"
 #include "pipeline/covariance.h"
+#include "pipeline/outliers.h"
 #include "support/synthetic.h"
 
 namespace camcalib {
@@ -40,11 +42,33 @@ CalibrationOptions options_for(CameraModel model) {
   return options;
 }
 
-bool has_stage(const CalibrationResult& result, const std::string& name) {
+// "sample of 40 views (N iterations)".
+bool has_sample_stage(const CalibrationResult& result) {
   for (const StageReport& stage : result.stages) {
-    if (stage.name == name) return true;
+    if (stage.name.rfind("sample of 40 views (", 0) == 0) return true;
   }
   return false;
+}
+
+// calibrate() without the sample start (outliers.h: sample_start_above).
+CalibrationResult calibrate_without_sample(const std::vector<View>& views, const CalibrationOptions& options) {
+  const size_t saved = detail::sample_start_above;
+  detail::sample_start_above = std::numeric_limits<size_t>::max();
+  CalibrationResult result = calibrate(views, options);
+  detail::sample_start_above = saved;
+  return result;
+}
+
+// The same minimum: the same RMS to 1e-10 and every parameter within 1e-3 of its standard
+// deviation.
+void expect_same_minimum(const CalibrationResult& a, const CalibrationResult& b) {
+  ASSERT_TRUE(a.ok() && b.ok()) << a.message << " / " << b.message;
+  EXPECT_NEAR(a.rms_px, b.rms_px, 1e-10 * b.rms_px);
+  for (int i = 0; i < a.camera.num_params(); ++i) {
+    EXPECT_NEAR(a.camera.params()[i], b.camera.params()[i],
+                1e-3 * b.std_dev[i] + 1e-9 * std::abs(b.camera.params()[i]))
+        << a.camera.param_name(i);
+  }
 }
 
 struct Case {
@@ -63,7 +87,7 @@ TEST(RefinementTest, ManyViewsStartFromASampleAndRecoverTheTruthExactly) {
     ASSERT_EQ(s.views.size(), 300u);
     const CalibrationResult result = calibrate(s.views, options_for(c.model));
     ASSERT_TRUE(result.ok()) << result.message;
-    EXPECT_TRUE(has_stage(result, "sample of 40 views"));
+    EXPECT_TRUE(has_sample_stage(result));
     EXPECT_LT(result.rms_px, 1e-6);
     for (int i = 0; i < result.camera.num_params(); ++i) {
       const double truth = s.camera.params()[i];
@@ -73,16 +97,18 @@ TEST(RefinementTest, ManyViewsStartFromASampleAndRecoverTheTruthExactly) {
   }
 }
 
-// The Newton decrement b^T S^-1 b of the reduced system at the result: the decrease of the
-// sum of squares a Gauss-Newton step predicts. The loose solve's tolerance (1e-8 relative)
-// leaves about 1e-8 of the sum; the result must be far below that.
+// The Newton decrement of the full system at the result, b^T S^-1 b of the reduced system
+// plus each pose's g_p^T H_pp^-1 g_p: the decrease of the sum of squares a Gauss-Newton
+// step predicts. The loose solve leaves 1e-14 to 1e-11 of the sum (from the sample's
+// start), the tight one below 1e-19; the result must be below 1e-16. And the same minimum
+// as without the sample.
 TEST(RefinementTest, ManyNoisyViewsEndAtTheMinimumOfAllOfThem) {
   for (const Case& c : kCases) {
     SCOPED_TRACE(model_info(c.model).name);
     const testing::SyntheticScene s = scene(c.model, c.fov_deg, 0.3);
     const CalibrationResult result = calibrate(s.views, options_for(c.model));
     ASSERT_TRUE(result.ok()) << result.message;
-    EXPECT_TRUE(has_stage(result, "sample of 40 views"));
+    EXPECT_TRUE(has_sample_stage(result));
     std::vector<detail::UsableView> usable;
     for (size_t v = 0; v < result.views.size(); ++v) {
       const ViewResult& vr = result.views[v];
@@ -105,8 +131,10 @@ TEST(RefinementTest, ManyNoisyViewsEndAtTheMinimumOfAllOfThem) {
     const detail::ReducedSystem system = detail::reduced_system(camera, usable, s.views, basis, 1);
     ASSERT_TRUE(system.ok);
     EXPECT_NEAR(system.ssr / result.num_points, result.rms_px * result.rms_px, 1e-12);
-    const double decrement = system.b.dot(system.S.ldlt().solve(system.b));
-    EXPECT_LT(decrement, 1e-11 * system.ssr) << "the result is not the minimum over all views";
+    double decrement = system.b.dot(system.S.ldlt().solve(system.b));
+    for (size_t v = 0; v < usable.size(); ++v) decrement += system.g_p[v].dot(system.H_pp[v].solve(system.g_p[v]));
+    EXPECT_LT(decrement, 1e-16 * system.ssr) << "the result is not the minimum over all views";
+    expect_same_minimum(result, calibrate_without_sample(s.views, options_for(c.model)));
   }
 }
 
@@ -127,8 +155,33 @@ TEST(RefinementTest, ASampleThatCannotTellTheNullCoefficientIsNotTheStart) {
       testing::make_scene(Camera(CameraModel::kDoubleSphere, p, 1280, 960), so);
   const CalibrationResult result = calibrate(s.views, options_for(CameraModel::kDoubleSphere));
   ASSERT_TRUE(result.ok()) << result.message;
-  EXPECT_FALSE(has_stage(result, "sample of 40 views"));
+  EXPECT_FALSE(has_sample_stage(result));
   EXPECT_NEAR(result.rms_px, 0.3 * std::sqrt(2.0), 0.02);  // per point: two axes
+}
+
+// ds on a narrow lens with xi = 0.3 (the expert review's seeds): 40 views of it leave a
+// flat valley along xi, whose fit stopped at xi = 0.63; started there the full solve ended
+// at the bound xi = 1 (seed 23), at another minimum (24), or after 82 iterations instead of
+// 9 (29). The sample is not the start there: the result is the one without it.
+TEST(RefinementTest, AFlatValleyGivesTheSameMinimumAsWithoutTheSample) {
+  const Camera pinhole = testing::default_synthetic_camera();
+  CameraParams p = CameraParams::Zero(DoubleSphereModel::kNumParams);
+  p.head<5>() = pinhole.params().head<5>();
+  p[DoubleSphereModel::kXi] = 0.3;
+  p[DoubleSphereModel::kAlpha] = 0.58;
+  const Camera truth(CameraModel::kDoubleSphere, p, 1280, 960);
+  for (unsigned seed : {23u, 24u, 29u}) {
+    SCOPED_TRACE(seed);
+    testing::SyntheticOptions so;
+    so.num_views = 300;
+    so.noise_px = 0.3;
+    so.seed = seed;
+    const testing::SyntheticScene s = testing::make_scene(truth, so);
+    const CalibrationOptions options = options_for(CameraModel::kDoubleSphere);
+    const CalibrationResult with = calibrate(s.views, options);
+    expect_same_minimum(with, calibrate_without_sample(s.views, options));
+    EXPECT_LT(with.camera.params()[DoubleSphereModel::kXi], 0.9);
+  }
 }
 
 }  // namespace

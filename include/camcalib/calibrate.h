@@ -51,8 +51,9 @@ struct CalibrationOptions {
   /// Hold fx and fy at the guess's values (needs `initial_guess`).
   bool fix_focal_length = false;
   /// Start the refinement from this camera instead of the closed form (like
-  /// CALIB_USE_INTRINSIC_GUESS); poses still come from the closed form given it. Its
-  /// model must be `model`.
+  /// CALIB_USE_INTRINSIC_GUESS); poses still come from the closed form given it (above 200
+  /// views the refinement first fits a sample of them from it: docs/method.md). Its model
+  /// must be `model`.
   std::optional<Camera> initial_guess;
   /// Image size in pixels, 0 when unknown; copied into the result's camera.
   int image_width = 0;

@@ -428,8 +428,16 @@ CornerDirResult read_corner_dir(const std::string& dir, double square,
       result.rows = file.rows;
       result.cols = file.cols;
     }
-    same_grid = same_grid && file.format == CornerFormat::kGrid && file.rows == result.rows &&
-                file.cols == result.cols;
+    const bool grid = file.format == CornerFormat::kGrid;
+    if (grid && result.rows > 0 && (file.rows != result.rows || file.cols != result.cols) &&
+        !result.grid_mismatch) {
+      result.grid_mismatch = IoError{
+          path, 1, "its grid header says " + std::to_string(file.rows) + "," + std::to_string(file.cols) +
+                       " (rows,cols) but " + fs::path(result.files.front()).filename().string() +
+                       "'s says " + std::to_string(result.rows) + "," + std::to_string(result.cols) +
+                       ": the files are of different boards, or a header is wrong"};
+    }
+    same_grid = same_grid && grid && file.rows == result.rows && file.cols == result.cols;
     result.views.push_back(std::move(file.view));
     result.files.push_back(path);
   }

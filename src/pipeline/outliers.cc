@@ -59,51 +59,39 @@ void record(const ceres::Solver::Summary& summary, CalibrationResult* result) {
 // differences at two steps (Richardson). True with the camera and poses there and
 // `*final_system` the full system at it; false with everything as it was.
 constexpr double kNearNull = 0.01;
-constexpr double kNullWindow = 0.25;  // Beyond it the standard deviation is not computed.
 
-// Whether the data barely determine the coefficient c at the loose solve's point: it is
-// within 3 standard deviations of `value`, or its standard deviation exceeds
-// kUndeterminedSigma (a flat valley: ds on a 65-degree lens, xi = -0.198 +- 0.066 from 40
-// views, where a 150-degree lens gives -0.202 +- 0.004), or there is no covariance.
+// Whether the data barely determine the coefficient c at the fit's point: it is within 3
+// standard deviations of `value`, or its standard deviation exceeds kUndeterminedSigma (a
+// flat valley: ds on a 65-degree lens, xi = -0.198 +- 0.066 from 40 views, where a
+// 150-degree lens gives -0.201 +- 0.003), or the standard deviation cannot be computed.
 constexpr double kUndeterminedSigma = 0.02;
 
-bool barely_determined(const std::vector<View>& views, const CalibrationOptions& options,
-                        const Eigen::MatrixXd& basis, const std::vector<UsableView>& usable,
-                        const ModelParams& camera, int c, double value) {
-  const ReducedSystem system = reduced_system(camera, usable, views, basis, options.num_threads);
-  if (!system.ok) return false;
-  const CovarianceResult cov = invert_reduced(system, basis);
-  if (!cov.ok) return true;
+bool barely_determined(const ReducedSystem& system, const CovarianceResult& cov,
+                       const Eigen::MatrixXd& basis, const std::vector<UsableView>& usable,
+                       const ModelParams& camera, int c, double value) {
+  if (!system.ok || !cov.ok) return true;
   const double dof = 2.0 * count_inliers(usable) - static_cast<double>(basis.cols()) -
                      6.0 * static_cast<double>(usable.size());
-  if (!(dof > 0.0)) return false;
+  if (!(dof > 0.0)) return true;
   const double variance =
       system.ssr / dof * (basis.row(c) * cov.covariance_tangent * basis.row(c).transpose())(0, 0);
   const double sigma = std::sqrt(std::max(variance, 0.0));
   return sigma > kUndeterminedSigma || std::abs(camera.params[c] - value) <= 3.0 * sigma;
 }
 
-// Whether the camera's null coefficient is free and within kNearNull of its null value
-// or, with `or_undetermined`, barely determined within kNullWindow of it.
-bool near_null_value(const std::vector<View>& views, const CalibrationOptions& options,
-                     const Eigen::MatrixXd& basis, const std::vector<UsableView>& usable,
-                     const ModelParams& camera, bool or_undetermined) {
-  const ModelInfo& info = model_info(camera.model);
-  const int c = info.first_order_null_coefficient;
-  if (c < 0 || c >= basis.rows() || basis.row(c).isZero()) return false;
-  const double distance = std::abs(camera.params[c] - info.first_order_null_value);
-  if (distance <= kNearNull) return true;
-  return or_undetermined && distance <= kNullWindow &&
-         barely_determined(views, options, basis, usable, camera, c, info.first_order_null_value);
+// The camera's null coefficient (-1 if none, or held).
+int free_null_coefficient(const ModelParams& camera, const Eigen::MatrixXd& basis) {
+  const int c = model_info(camera.model).first_order_null_coefficient;
+  return c < 0 || c >= basis.rows() || basis.row(c).isZero() ? -1 : c;
 }
 
 bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptions& options,
                           const Eigen::MatrixXd& basis, std::vector<UsableView>* usable,
                           ModelParams* camera, std::optional<ReducedSystem>* final_system,
                           int* iterations) {
-  if (!near_null_value(views, options, basis, *usable, *camera, false)) return false;
   const ModelInfo& info = model_info(camera->model);
-  const int c = info.first_order_null_coefficient;
+  const int c = free_null_coefficient(*camera, basis);
+  if (c < 0 || std::abs(camera->params[c] - info.first_order_null_value) > kNearNull) return false;
   std::vector<int> kept;
   for (int col = 0; col < basis.cols(); ++col) {
     if (basis(c, col) == 0.0) kept.push_back(col);
@@ -129,7 +117,8 @@ bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptio
     return give_up();
   }
   ReducedSystem full = reduced_system(*camera, *usable, views, basis, options.num_threads);
-  if (!full.ok || !(full.ssr <= start_ssr)) return give_up();
+  // (The two sums add the same terms in different orders: a relative 1e-12 apart.)
+  if (!full.ok || !(full.ssr <= start_ssr * (1.0 + 1e-12))) return give_up();
   const int k = static_cast<int>(basis.cols());
   Eigen::VectorXd scale(k);
   for (int i = 0; i < k; ++i) scale[i] = full.S(i, i) > 0.0 ? 1.0 / std::sqrt(full.S(i, i)) : 0.0;
@@ -159,45 +148,70 @@ bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptio
   return true;
 }
 
-// Above this many views the loose solve starts from a fit of a spread sample of
-// kSampleViews of them: the camera then starts next to its minimum, and the iterations over
-// every view (each a pass over all the points) are those of the poses and the last digits,
-// about as many for 10,000 views as for 300 (docs/method.md, "Many views: a sample first").
-constexpr size_t kSampleAbove = 200;
+// Above sample_start_above views (outliers.h) the loose solve starts from a fit of a spread
+// sample of kSampleViews of them: the camera then starts next to its minimum, and the
+// iterations over every view (each a pass over all the points) are those of the poses and
+// the last digits (docs/method.md, "Many views: a sample first").
 constexpr size_t kSampleViews = 40;
+constexpr int kSampleMaxIterations = 30;
 
-// The loose fit of the camera on a spread sample of the views, then every view's pose
-// from its bearings under that camera. True with `*camera` and the poses moved when the
-// sample's fit converged and every pose was found with a finite cost; false with
-// everything as it was. `*iterations`: the sample fit's.
+// The loose fit of the camera on a spread sample of the views, then every view's pose from
+// its bearings under that camera (a view whose pose cannot be found so keeps its own). True
+// with `*camera` and the poses moved when the sample's fit converged within
+// kSampleMaxIterations, determines the camera (its covariance exists, and a null
+// coefficient is not barely determined near its null value: there the cost is a flat
+// valley, and wherever the sample's solve stopped in it is no better a start than the
+// initial camera), and the start it gives costs less over every view than the initial
+// one; false with everything as it was. `*iterations`: the sample fit's.
 bool fit_sample_first(const std::vector<View>& views, const CalibrationOptions& options,
                       const Eigen::MatrixXd& basis, std::vector<UsableView>* usable,
                       ModelParams* camera, int* iterations) {
-  if (usable->size() <= kSampleAbove) return false;
+  if (usable->size() <= sample_start_above || basis.cols() == 0) return false;
   std::vector<UsableView> sample;
   for (size_t v : spread_sample(usable->size(), kSampleViews)) sample.push_back((*usable)[v]);
   ModelParams fitted = *camera;
   {
-    Refinement refinement(views, basis, options, &sample, &fitted);
+    CalibrationOptions sample_options = options;
+    sample_options.max_iterations = std::min(options.max_iterations, kSampleMaxIterations);
+    Refinement refinement(views, basis, sample_options, &sample, &fitted);
     const ceres::Solver::Summary summary = refinement.solve(false);
     *iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
     if (summary.termination_type != ceres::CONVERGENCE || !fitted.params.allFinite()) return false;
   }
-  // Where the sample barely determines the null coefficient near its null value (ds on a
-  // narrow lens), the cost is a flat valley along it, and wherever the sample's loose solve
-  // stopped in it is no better a start than the initial camera: the full solve starts from
-  // that.
-  if (near_null_value(views, options, basis, sample, fitted, true)) return false;
+  const ReducedSystem system = reduced_system(fitted, sample, views, basis, options.num_threads);
+  const CovarianceResult cov = invert_reduced(system, basis);
+  if (!system.ok || !cov.ok) return false;
+  const int c = free_null_coefficient(fitted, basis);
+  if (c >= 0 && barely_determined(system, cov, basis, sample, fitted, c,
+                                  model_info(fitted.model).first_order_null_value)) {
+    return false;
+  }
   std::vector<UsableView> posed = *usable;
-  std::vector<char> ok(posed.size(), 0);
+  std::vector<double> before(posed.size(), 0.0), after(posed.size(), 0.0);
   parallel_over_views(posed.size(), options.num_threads, [&](int, size_t begin, size_t end) {
     for (size_t v = begin; v < end; ++v) {
       UsableView& u = posed[v];
-      ok[v] = pose_from_bearings(fitted, views[u.index], &u.T_cam_board) &&
-              std::isfinite(view_ssr(fitted, u, views[u.index]));
+      before[v] = view_ssr(*camera, u, views[u.index]);
+      SE3 pose;
+      if (pose_from_bearings(fitted, views[u.index], &pose)) {
+        const SE3 kept = u.T_cam_board;
+        u.T_cam_board = pose;
+        const double cost = view_ssr(fitted, u, views[u.index]);
+        if (std::isfinite(cost)) {
+          after[v] = cost;
+          continue;
+        }
+        u.T_cam_board = kept;
+      }
+      after[v] = view_ssr(fitted, u, views[u.index]);
     }
   });
-  if (std::find(ok.begin(), ok.end(), 0) != ok.end()) return false;
+  double cost_before = 0.0, cost_after = 0.0;
+  for (size_t v = 0; v < posed.size(); ++v) {
+    cost_before += before[v];
+    cost_after += after[v];
+  }
+  if (!std::isfinite(cost_after) || !(cost_after < cost_before)) return false;
   *camera = fitted;
   *usable = std::move(posed);
   return true;
@@ -213,7 +227,8 @@ RefinementOutcome refine_with_outliers(const std::vector<View>& views,
   RefinementOutcome outcome;
   int sample_iterations = 0;
   if (fit_sample_first(views, options, basis, usable, camera, &sample_iterations)) {
-    result->stages.push_back({"sample of " + std::to_string(kSampleViews) + " views",
+    result->stages.push_back({"sample of " + std::to_string(kSampleViews) + " views (" +
+                                  std::to_string(sample_iterations) + " iterations)",
                               total_rms(*camera, *usable, views)});
   }
   auto refinement = std::make_unique<Refinement>(views, basis, options, usable, camera);

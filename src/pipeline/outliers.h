@@ -20,6 +20,10 @@ namespace camcalib::detail {
 constexpr double kMinRobustSigmaPx = 0.01;
 /// The most rounds of reject-and-refit before the inlier set is taken as it is.
 constexpr int kMaxRejectionRounds = 10;
+/// Above this many usable views the refinement starts from a fit of a spread sample of
+/// them (outliers.cc, docs/method.md "Many views: a sample first"). A variable only so that
+/// tests can compare with the path without the sample; nothing else changes it.
+inline size_t sample_start_above = 200;
 
 struct RefinementOutcome {
   bool ok = false;

@@ -139,7 +139,9 @@ inline Camera wide_camera(CameraModel model, double fov_deg) {
   p[kFx] = p[kFy] = 1.0;
   const double half = 0.5 * fov_deg * M_PI / 180.0;
   Eigen::Vector2d pixel;
-  Camera(model, p).project(Eigen::Vector3d(std::sin(half), 0.0, std::cos(half)), &pixel);
+  if (!Camera(model, p).project(Eigen::Vector3d(std::sin(half), 0.0, std::cos(half)), &pixel)) {
+    return Camera();  // Beyond the model's reach: callers check the views they get.
+  }
   const double f = std::hypot(639.5, 479.5) / (pixel.x() - p[kCx]);
   p[kFx] = 1.005 * f;
   p[kFy] = f;

@@ -94,6 +94,9 @@ struct CornerDirResult {
   int cols = 0;
   std::vector<IoError> errors;      ///< One per bad file (its first problem), in order.
   std::vector<IoError> warnings;    ///< Bad files skipped under `skip_bad_views`.
+  /// The first grid file whose header differs from the first file's (the views are kept:
+  /// their board points follow each file's rows and columns; the grid size is unknown).
+  std::optional<IoError> grid_mismatch;
   /// Entries that are not corner files and were ignored ("notes.md: not a .txt or .csv
   /// file"), for the user to see that they were not read.
   std::vector<std::string> notes;
