@@ -794,7 +794,8 @@ TEST(CalibAppFormats, WhatAFormatCannotHoldIsAUsageError) {
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_EQ(run.err, "calib_app: error: --format ros: ROS camera_info has no distortion_model for "
                      "the eucm model (ROS has plumb_bob (pinhole-radtan), rational_polynomial "
-                     "(opencv8), equidistant (kb4))\nRun 'calib_app --help' for the options.\n");
+                     "(opencv8), equidistant (kb4)); --format kalibr or json write it\nRun "
+                     "'calib_app --help' for the options.\n");
   run = run_app(tmp, {"--corners", tmp.file("missing"), "--format", "kalibr", "--image-size",
                       "640x480", "--output", out});
   EXPECT_EQ(run.exit_code, 2);

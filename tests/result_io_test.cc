@@ -804,7 +804,8 @@ TEST(ResultIoModels, RosFilesForEveryModelROSHas) {
       ASSERT_FALSE(status.ok());
       EXPECT_EQ(status.error->message, "ROS camera_info has no distortion_model for the " + info.name +
                                            " model (ROS has plumb_bob (pinhole-radtan), "
-                                           "rational_polynomial (opencv8), equidistant (kb4))");
+                                           "rational_polynomial (opencv8), equidistant (kb4)); "
+                                           "--format kalibr or json write it");
       EXPECT_FALSE(std::filesystem::exists(path));
       continue;
     }

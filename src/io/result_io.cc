@@ -458,7 +458,9 @@ bool kalibr_has(const ModelInfo& info, int p) {
 std::string model_problem(ResultFormat format, const ModelInfo& info) {
   if (format == ResultFormat::kRos && info.ros_distortion_model.empty()) {
     return "ROS camera_info has no distortion_model for the " + info.name +
-           " model (ROS has " + ros_models() + ")";
+           " model (ROS has " + ros_models() + ")" +
+           (info.kalibr_camera_model.empty() ? std::string()
+                                             : "; --format kalibr or json write it");
   }
   if (format == ResultFormat::kKalibr && info.kalibr_camera_model.empty()) {
     return "Kalibr has no " + info.name + " model (Kalibr has " + kalibr_models() + ")";

@@ -229,10 +229,15 @@ std::vector<std::string> determination_warnings(const CalibrationResult& result,
   ParamJacobian J;
   Eigen::Vector2d q;
   bool have_J = false;
+  int reached = 0;
   for (int t = 20; t > 0 && !have_J; --t) {
     const Eigen::Vector2d pixel = principal + (t / 20.0) * (far_pixel - principal);
     have_J = camera.unproject(pixel, &bearing) && camera.project(bearing, &q, nullptr, &J);
+    reached = t;
   }
+  const std::string where = !has_image(camera) ? "a pixel one focal length from the principal point"
+                            : reached == 20    ? "the image corner"
+                                               : "the valid pixel nearest the image corner";
   std::vector<std::string> weak;
   for (int p = 0; p < n; ++p) {
     if (!result.estimated[static_cast<size_t>(p)]) continue;
@@ -241,7 +246,7 @@ std::vector<std::string> determination_warnings(const CalibrationResult& result,
     const double moves = have_J ? (J.col(p) * sd).norm() : 0.0;
     if (moves > 0.5) {
       weak.push_back(std::string(camera.param_name(p)) + " = " + fmt("%.3g", value) + " +- " +
-                     fmt("%.2g", sd) + " (1 sigma moves the image corner " + fmt("%.2g", moves) + " px)");
+                     fmt("%.2g", sd) + " (1 sigma moves " + where + " " + fmt("%.2g", moves) + " px)");
     }
   }
   if (!weak.empty()) {
