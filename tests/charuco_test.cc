@@ -89,6 +89,37 @@ SE3 pose_at(const Camera& camera, const testing::Chessboard& g, Eigen::Vector2d 
   return SE3(R, distance * ray.normalized() / ray.normalized().z() - R * centre);
 }
 
+// The scene's 16 board poses: 8 whole boards about the image centre, then 8 with their
+// centre near the image's corners and edges (about half of each board outside).
+std::vector<SE3> scene_poses(const Camera& camera, const testing::Chessboard& g) {
+  const double tilts[8][2] = {{25, 0}, {-25, 0}, {0, 25}, {0, -25}, {15, 15}, {-15, 15}, {15, -15}, {-15, -15}};
+  const Eigen::Vector2d mid(0.5 * kWidth, 0.5 * kHeight);
+  const Eigen::Vector2d offsets[8] = {{-60, -40}, {60, 40}, {-60, 40}, {60, -40}, {0, 0}, {30, -30}, {-30, 30}, {0, 50}};
+  const Eigen::Vector2d near[8] = {{40, 40}, {kWidth - 40.0, 40}, {40, kHeight - 40.0},
+                                   {kWidth - 40.0, kHeight - 40.0}, {0.5 * kWidth, 20},
+                                   {0.5 * kWidth, kHeight - 20.0}, {20, 0.5 * kHeight},
+                                   {kWidth - 20.0, 0.5 * kHeight}};
+  std::vector<SE3> poses;
+  for (int v = 0; v < 8; ++v) poses.push_back(pose_at(camera, g, mid + offsets[v], 13.0, tilts[v][0], tilts[v][1]));
+  for (int v = 0; v < 8; ++v) poses.push_back(pose_at(camera, g, near[v], 11.0, tilts[v][0], tilts[v][1]));
+  return poses;
+}
+
+// The board rendered as truth_camera() sees it (0.8 px blur).
+struct CharucoRender {
+  CharucoBoard board = board_spec();
+  testing::Chessboard g = render_geometry(board);
+  testing::RenderOptions o = [] {
+    testing::RenderOptions options;
+    options.px_per_square = kPx;
+    options.blur_sigma_px = 0.8;
+    return options;
+  }();
+  cv::Mat texture = texture_of(board, o);
+  testing::ChessboardRenderer renderer{truth_camera(), o};
+  cv::Mat render(const SE3& T_cam_board, int seed) const { return renderer.render(T_cam_board, g, seed, &texture).image; }
+};
+
 struct Scene {
   std::vector<cv::Mat> whole, partial;
 };
@@ -96,30 +127,10 @@ struct Scene {
 const Scene& scene() {
   static const Scene s = [] {
     Scene out;
-    const Camera camera = truth_camera();
-    const CharucoBoard b = board_spec();
-    const testing::Chessboard g = render_geometry(b);
-    testing::RenderOptions o;
-    o.px_per_square = kPx;
-    o.blur_sigma_px = 0.8;
-    const cv::Mat texture = texture_of(b, o);
-    const testing::ChessboardRenderer renderer(camera, o);
-    const double tilts[8][2] = {{25, 0}, {-25, 0}, {0, 25}, {0, -25}, {15, 15}, {-15, 15}, {15, -15}, {-15, -15}};
-    const Eigen::Vector2d mid(0.5 * kWidth, 0.5 * kHeight);
-    const Eigen::Vector2d offsets[8] = {{-60, -40}, {60, 40}, {-60, 40}, {60, -40}, {0, 0}, {30, -30}, {-30, 30}, {0, 50}};
-    for (int v = 0; v < 8; ++v) {
-      out.whole.push_back(renderer.render(pose_at(camera, g, mid + offsets[v], 13.0, tilts[v][0], tilts[v][1]),
-                                          g, 1 + v, &texture).image);
-    }
-    // Board centres near the image corners and edges: about half of each board is outside.
-    const Eigen::Vector2d near[8] = {{40, 40}, {kWidth - 40.0, 40}, {40, kHeight - 40.0},
-                                     {kWidth - 40.0, kHeight - 40.0}, {0.5 * kWidth, 20},
-                                     {0.5 * kWidth, kHeight - 20.0}, {20, 0.5 * kHeight},
-                                     {kWidth - 20.0, 0.5 * kHeight}};
-    for (int v = 0; v < 8; ++v) {
-      out.partial.push_back(renderer.render(pose_at(camera, g, near[v], 11.0, tilts[v][0], tilts[v][1]),
-                                            g, 100 + v, &texture).image);
-    }
+    const CharucoRender r;
+    const std::vector<SE3> poses = scene_poses(truth_camera(), r.g);
+    for (int v = 0; v < 8; ++v) out.whole.push_back(r.render(poses[static_cast<size_t>(v)], 1 + v));
+    for (int v = 0; v < 8; ++v) out.partial.push_back(r.render(poses[static_cast<size_t>(8 + v)], 100 + v));
     return out;
   }();
   return s;
@@ -266,30 +277,15 @@ TEST(charuco, CalibAppCalibratesAndItsCornerFilesReadBack) {
 // fit the target.
 TEST(charuco, CalibAppRigCalibratesAStereoPairFromPartialViews) {
   testing::TempDir tmp;
-  const Camera camera = truth_camera();
-  const CharucoBoard b = board_spec();
-  const testing::Chessboard g = render_geometry(b);
-  testing::RenderOptions o;
-  o.px_per_square = kPx;
-  o.blur_sigma_px = 0.8;
-  const cv::Mat texture = texture_of(b, o);
-  const testing::ChessboardRenderer renderer(camera, o);
+  const CharucoRender r;
   const SE3 T_right_left(Eigen::Quaterniond(Eigen::AngleAxisd(4.0 * M_PI / 180, Eigen::Vector3d::UnitY())),
                          Eigen::Vector3d(-3.0, 0.0, 0.0));
-  const double tilts[8][2] = {{25, 0}, {-25, 0}, {0, 25}, {0, -25}, {15, 15}, {-15, 15}, {15, -15}, {-15, -15}};
-  const Eigen::Vector2d mid(0.5 * kWidth, 0.5 * kHeight);
-  const Eigen::Vector2d offsets[8] = {{-60, -40}, {60, 40}, {-60, 40}, {60, -40}, {0, 0}, {30, -30}, {-30, 30}, {0, 50}};
-  const Eigen::Vector2d near[8] = {{40, 40}, {kWidth - 40.0, 40}, {40, kHeight - 40.0},
-                                   {kWidth - 40.0, kHeight - 40.0}, {0.5 * kWidth, 20},
-                                   {0.5 * kWidth, kHeight - 20.0}, {20, 0.5 * kHeight},
-                                   {kWidth - 20.0, 0.5 * kHeight}};
+  const std::vector<SE3> poses = scene_poses(truth_camera(), r.g);
   const std::string left = tmp.subdir("left"), right = tmp.subdir("right");
-  for (int v = 0; v < 16; ++v) {
-    const SE3 T_left_board = v < 8 ? pose_at(camera, g, mid + offsets[v], 13.0, tilts[v][0], tilts[v][1])
-                                   : pose_at(camera, g, near[v - 8], 11.0, tilts[v - 8][0], tilts[v - 8][1]);
+  for (size_t v = 0; v < poses.size(); ++v) {
     const std::string name = "/frame" + std::to_string(v) + ".png";
-    cv::imwrite(left + name, renderer.render(T_left_board, g, 200 + v, &texture).image);
-    cv::imwrite(right + name, renderer.render(T_right_left * T_left_board, g, 300 + v, &texture).image);
+    cv::imwrite(left + name, r.render(poses[v], 200 + static_cast<int>(v)));
+    cv::imwrite(right + name, r.render(T_right_left * poses[v], 300 + static_cast<int>(v)));
   }
   const std::string out = tmp.file("rig.json");
   const std::vector<std::string> base = {"rig", "--images", "left=" + left, "--images", "right=" + right,
