@@ -3,7 +3,8 @@
 # corners of OpenCV's left*.jpg sample (data/left: 9 x 6 corners, 25 mm squares).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# Builds only what it runs, calib_app (about a minute on two cores; the whole suite is
+# Builds only what it runs, calib_app and the library (about three minutes on two idle
+# cores once the packages are installed, more on a busy machine; the whole suite is
 # scripts/test.sh's, in the same build directory).
 BUILD_TARGETS=calib_app bash scripts/build.sh
 mkdir -p out
