@@ -181,7 +181,35 @@ TEST(RefinementTest, AFlatValleyGivesTheSameMinimumAsWithoutTheSample) {
     const CalibrationResult with = calibrate(s.views, options);
     expect_same_minimum(with, calibrate_without_sample(s.views, options));
     EXPECT_LT(with.camera.params()[DoubleSphereModel::kXi], 0.9);
+    EXPECT_FALSE(has_sample_stage(with));  // (the same end after 82 iterations, seed 29)
   }
+}
+
+// opencv8 with k1..k6 free on a 65-degree lens: its numerator and denominator trade off
+// (condition number 4e9, a warning says so), a flat valley of another kind; there the
+// sample (40 views, the valley's far end) is not the start either: the expert review saw
+// 97 iterations over all views from it against 85 without.
+TEST(RefinementTest, AnIllConditionedSampleIsNotTheStart) {
+  const Camera pinhole = testing::default_synthetic_camera();
+  CameraParams p = CameraParams::Zero(model_info(CameraModel::kOpencv8).num_params);
+  p.head<kNumCommonParams>() = pinhole.params().head<kNumCommonParams>();
+  p.segment<5>(kK1) = pinhole.params().segment<5>(kK1);
+  p[model_info(CameraModel::kOpencv8).index_of("k4")] = 0.05;
+  const Camera truth(CameraModel::kOpencv8, p, 1280, 960);
+  testing::SyntheticOptions so;
+  so.num_views = 300;
+  so.noise_px = 0.3;
+  so.seed = 2;
+  testing::SyntheticScene s = testing::make_scene(truth, so);
+  for (View& view : s.views) {  // As calib_bench gives them (float-rounded)
+    for (Eigen::Vector2d& q : view.image_points) q = q.cast<float>().cast<double>();
+  }
+  CalibrationOptions options;  // No image size, as calib_app --corners without one.
+  options.model = CameraModel::kOpencv8;
+  const CalibrationResult with = calibrate(s.views, options);
+  ASSERT_TRUE(with.ok()) << with.message;
+  EXPECT_FALSE(has_sample_stage(with));
+  expect_same_minimum(with, calibrate_without_sample(s.views, options));
 }
 
 }  // namespace

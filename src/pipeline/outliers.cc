@@ -156,13 +156,14 @@ constexpr size_t kSampleViews = 40;
 constexpr int kSampleMaxIterations = 30;
 
 // The loose fit of the camera on a spread sample of the views, then every view's pose from
-// its bearings under that camera (a view whose pose cannot be found so keeps its own). True
-// with `*camera` and the poses moved when the sample's fit converged within
-// kSampleMaxIterations, determines the camera (its covariance exists, and a null
-// coefficient is not barely determined near its null value: there the cost is a flat
-// valley, and wherever the sample's solve stopped in it is no better a start than the
-// initial camera), and the start it gives costs less over every view than the initial
-// one; false with everything as it was. `*iterations`: the sample fit's.
+// its bearings under that camera (or its own, where that costs less under it). True with
+// `*camera` and the poses moved when the sample's fit converged within
+// kSampleMaxIterations, determines the camera (its covariance exists, the scaled system's
+// condition number is below 1e8, and a null coefficient is not barely determined near its
+// null value: otherwise the cost is a flat valley, and wherever the sample's solve stopped
+// in it is no better a start than the initial camera), and the start it gives costs less
+// over every view than the initial one; false with everything as it was. `*iterations`:
+// the sample fit's.
 bool fit_sample_first(const std::vector<View>& views, const CalibrationOptions& options,
                       const Eigen::MatrixXd& basis, std::vector<UsableView>* usable,
                       ModelParams* camera, int* iterations) {
@@ -181,6 +182,19 @@ bool fit_sample_first(const std::vector<View>& views, const CalibrationOptions& 
   const ReducedSystem system = reduced_system(fitted, sample, views, basis, options.num_threads);
   const CovarianceResult cov = invert_reduced(system, basis);
   if (!system.ok || !cov.ok) return false;
+  // A combination of the parameters the sample barely determines (condition number of the
+  // Jacobi-scaled system above 1e8, as the warning of diagnostics.cc says it: opencv8 with
+  // k1..k6 free) is a flat valley too, wherever the sample stopped in it.
+  {
+    const int k = static_cast<int>(system.S.rows());
+    Eigen::VectorXd scale(k);
+    for (int i = 0; i < k; ++i) scale[i] = system.S(i, i) > 0.0 ? 1.0 / std::sqrt(system.S(i, i)) : 0.0;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scale.asDiagonal() * system.S *
+                                                                scale.asDiagonal());
+    if (eigen.info() != Eigen::Success || !(eigen.eigenvalues()[0] >= 1e-8 * eigen.eigenvalues()[k - 1])) {
+      return false;
+    }
+  }
   const int c = free_null_coefficient(fitted, basis);
   if (c >= 0 && barely_determined(system, cov, basis, sample, fitted, c,
                                   model_info(fitted.model).first_order_null_value)) {
@@ -192,18 +206,18 @@ bool fit_sample_first(const std::vector<View>& views, const CalibrationOptions& 
     for (size_t v = begin; v < end; ++v) {
       UsableView& u = posed[v];
       before[v] = view_ssr(*camera, u, views[u.index]);
+      // The cheaper under the sample's camera of the pose from bearings and its own.
+      after[v] = view_ssr(fitted, u, views[u.index]);
       SE3 pose;
       if (pose_from_bearings(fitted, views[u.index], &pose)) {
-        const SE3 kept = u.T_cam_board;
-        u.T_cam_board = pose;
-        const double cost = view_ssr(fitted, u, views[u.index]);
-        if (std::isfinite(cost)) {
+        UsableView moved = u;
+        moved.T_cam_board = pose;
+        const double cost = view_ssr(fitted, moved, views[u.index]);
+        if (cost < after[v] || !std::isfinite(after[v])) {
+          u.T_cam_board = pose;
           after[v] = cost;
-          continue;
         }
-        u.T_cam_board = kept;
       }
-      after[v] = view_ssr(fitted, u, views[u.index]);
     }
   });
   double cost_before = 0.0, cost_after = 0.0;
