@@ -485,8 +485,11 @@ int run_rig(int argc, char** argv) {
     const RigCameraResult& rc = result.cameras[c];
     const CalibrationResult& cr = rc.calibration;
     out << "\nCamera " << rc.name << (c == 0 ? " (reference)" : "") << ": " << cr.camera.model_name()
-        << ", " << cr.camera.image_width() << " x " << cr.camera.image_height() << " px, "
-        << cr.num_used_views << " views, RMS " << fmt("%.6g", rc.rms_px) << " px";
+        << ", "
+        << (cr.camera.image_width() > 0
+                ? std::to_string(cr.camera.image_width()) + " x " + std::to_string(cr.camera.image_height()) + " px"
+                : std::string("image size unknown (--image-size)"))
+        << ", " << cr.num_used_views << " views, RMS " << fmt("%.6g", rc.rms_px) << " px";
     if (cr.num_outliers > 0) out << ", " << cr.num_outliers << " outliers rejected";
     // Its own noise, which scales its standard deviations (docs/method.md, "Rigs").
     if (cr.pixel_noise_px > 0.0) out << ", pixel noise " << fmt("%.3g", cr.pixel_noise_px) << " px per axis";
