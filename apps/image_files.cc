@@ -10,9 +10,13 @@
 
 namespace camcalib::app {
 
+namespace {
+
 bool has_glob_characters(const std::string& text) {
   return text.find_first_of("*?[") != std::string::npos;
 }
+
+}  // namespace
 
 ImageFiles resolve_images(const std::vector<std::string>& images) {
   ImageFiles files;

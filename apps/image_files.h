@@ -20,8 +20,6 @@ struct ImageFiles {
   std::optional<IoError> error;
 };
 
-bool has_glob_characters(const std::string& text);
-
 /// A glob pattern (one argument with * ? or [ that names no file) expands to its matches in
 /// natural order, image files only; a single other name that is not an image file is a
 /// directory; otherwise the files as given.

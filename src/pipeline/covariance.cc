@@ -111,6 +111,15 @@ CovarianceResult invert_reduced(const ReducedSystem& system, const Eigen::Matrix
   return result;
 }
 
+JacobiScaledEigen jacobi_scaled_eigen(const Eigen::MatrixXd& S) {
+  const int k = static_cast<int>(S.rows());
+  JacobiScaledEigen result;
+  result.scale.resize(k);
+  for (int i = 0; i < k; ++i) result.scale[i] = S(i, i) > 0.0 ? 1.0 / std::sqrt(S(i, i)) : 0.0;
+  result.eigen.compute(result.scale.asDiagonal() * S * result.scale.asDiagonal());
+  return result;
+}
+
 bool invert_jacobi_scaled(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse,
                           Eigen::VectorXd* weakest) {
   const int k = static_cast<int>(S.rows());
@@ -119,10 +128,9 @@ bool invert_jacobi_scaled(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse,
     inverse->resize(0, 0);
     return true;
   }
-  Eigen::VectorXd scale(k);
-  for (int i = 0; i < k; ++i) scale[i] = S(i, i) > 0.0 ? 1.0 / std::sqrt(S(i, i)) : 0.0;
-  const Eigen::MatrixXd S_scaled = scale.asDiagonal() * S * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(S_scaled);
+  const JacobiScaledEigen scaled = jacobi_scaled_eigen(S);
+  const Eigen::VectorXd& scale = scaled.scale;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>& eigen = scaled.eigen;
   if (eigen.info() != Eigen::Success) return false;
   const double min_eig = eigen.eigenvalues()[0];
   const double max_eig = eigen.eigenvalues()[k - 1];

@@ -9,6 +9,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 #include "camcalib/calibrate.h"
 #include "pipeline/views.h"
@@ -48,6 +49,16 @@ struct CovarianceResult {
   Eigen::MatrixXd covariance_tangent;  ///< S^-1, unscaled by sigma^2.
 };
 CovarianceResult invert_reduced(const ReducedSystem& system, const Eigen::MatrixXd& basis);
+
+/// The eigen decomposition of a symmetric S (k x k) after Jacobi scaling: D S D with
+/// D = diag(1 / sqrt(S_ii)) (0 where S_ii <= 0), the parameters' scales made alike (they
+/// differ by 1e6). Its condition number says how well the data determine the parameters'
+/// least determined combination, scale.cwiseProduct(eigenvector 0) in S's coordinates.
+struct JacobiScaledEigen {
+  Eigen::VectorXd scale;  ///< The diagonal of D.
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen;
+};
+JacobiScaledEigen jacobi_scaled_eigen(const Eigen::MatrixXd& S);
 
 /// The inverse of a symmetric positive definite S (k x k) after Jacobi scaling, as
 /// invert_reduced() takes it (one camera's reduced system, and a rig's): false when S is

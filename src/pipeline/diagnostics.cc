@@ -274,10 +274,8 @@ std::vector<std::string> determination_warnings(const CalibrationResult& result,
   // A near-null direction of the Jacobi-scaled reduced system.
   const int k = static_cast<int>(reduced_S.rows());
   if (k > 1 && reduced_S.cols() == k && basis.cols() == k) {
-    Eigen::VectorXd scale(k);
-    for (int i = 0; i < k; ++i) scale[i] = reduced_S(i, i) > 0.0 ? 1.0 / std::sqrt(reduced_S(i, i)) : 0.0;
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scale.asDiagonal() * reduced_S *
-                                                                scale.asDiagonal());
+    const JacobiScaledEigen scaled = jacobi_scaled_eigen(reduced_S);
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>& eigen = scaled.eigen;
     if (eigen.info() == Eigen::Success && eigen.eigenvalues()[k - 1] > 0.0) {
       const double ratio = eigen.eigenvalues()[0] / eigen.eigenvalues()[k - 1];
       if (ratio < 1e-8) {

@@ -119,13 +119,9 @@ bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptio
   ReducedSystem full = reduced_system(*camera, *usable, views, basis, options.num_threads);
   // (The two sums add the same terms in different orders: a relative 1e-12 apart.)
   if (!full.ok || !(full.ssr <= start_ssr * (1.0 + 1e-12))) return give_up();
-  const int k = static_cast<int>(basis.cols());
-  Eigen::VectorXd scale(k);
-  for (int i = 0; i < k; ++i) scale[i] = full.S(i, i) > 0.0 ? 1.0 / std::sqrt(full.S(i, i)) : 0.0;
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scale.asDiagonal() * full.S *
-                                                              scale.asDiagonal());
-  if (eigen.info() != Eigen::Success) return give_up();
-  const CameraParams v_unit = basis * scale.cwiseProduct(eigen.eigenvectors().col(0));
+  const JacobiScaledEigen scaled = jacobi_scaled_eigen(full.S);
+  if (scaled.eigen.info() != Eigen::Success) return give_up();
+  const CameraParams v_unit = basis * scaled.scale.cwiseProduct(scaled.eigen.eigenvectors().col(0));
   if (!(std::abs(v_unit[c]) > 0.0)) return give_up();
   const auto ssr_along = [&](double h) {  // h: the coefficient's change
     const CameraParams step = (h / v_unit[c]) * v_unit;
@@ -163,10 +159,10 @@ constexpr int kSampleMaxIterations = 30;
 // null value: otherwise the cost is a flat valley, and wherever the sample's solve stopped
 // in it is no better a start than the initial camera), and the start it gives costs less
 // over every view than the initial one; false with everything as it was. `*iterations`:
-// the sample fit's.
+// the sample fit's; `*rms_px`: the start's RMS over every view.
 bool fit_sample_first(const std::vector<View>& views, const CalibrationOptions& options,
                       const Eigen::MatrixXd& basis, std::vector<UsableView>* usable,
-                      ModelParams* camera, int* iterations) {
+                      ModelParams* camera, int* iterations, double* rms_px) {
   if (usable->size() <= sample_start_above || basis.cols() == 0) return false;
   std::vector<UsableView> sample;
   for (size_t v : spread_sample(usable->size(), kSampleViews)) sample.push_back((*usable)[v]);
@@ -185,15 +181,10 @@ bool fit_sample_first(const std::vector<View>& views, const CalibrationOptions& 
   // A combination of the parameters the sample barely determines (condition number of the
   // Jacobi-scaled system above 1e8, as the warning of diagnostics.cc says it: opencv8 with
   // k1..k6 free) is a flat valley too, wherever the sample stopped in it.
-  {
-    const int k = static_cast<int>(system.S.rows());
-    Eigen::VectorXd scale(k);
-    for (int i = 0; i < k; ++i) scale[i] = system.S(i, i) > 0.0 ? 1.0 / std::sqrt(system.S(i, i)) : 0.0;
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scale.asDiagonal() * system.S *
-                                                                scale.asDiagonal());
-    if (eigen.info() != Eigen::Success || !(eigen.eigenvalues()[0] >= 1e-8 * eigen.eigenvalues()[k - 1])) {
-      return false;
-    }
+  const JacobiScaledEigen scaled = jacobi_scaled_eigen(system.S);
+  const Eigen::VectorXd& eigenvalues = scaled.eigen.eigenvalues();
+  if (scaled.eigen.info() != Eigen::Success || !(eigenvalues[0] >= 1e-8 * eigenvalues[eigenvalues.size() - 1])) {
+    return false;
   }
   const int c = free_null_coefficient(fitted, basis);
   if (c >= 0 && barely_determined(system, cov, basis, sample, fitted, c,
@@ -228,6 +219,7 @@ bool fit_sample_first(const std::vector<View>& views, const CalibrationOptions& 
   if (!std::isfinite(cost_after) || !(cost_after < cost_before)) return false;
   *camera = fitted;
   *usable = std::move(posed);
+  *rms_px = std::sqrt(cost_after / std::max(1, count_inliers(*usable)));
   return true;
 }
 
@@ -240,10 +232,11 @@ RefinementOutcome refine_with_outliers(const std::vector<View>& views,
                                        CalibrationResult* result) {
   RefinementOutcome outcome;
   int sample_iterations = 0;
-  if (fit_sample_first(views, options, basis, usable, camera, &sample_iterations)) {
+  double sample_rms = 0.0;
+  if (fit_sample_first(views, options, basis, usable, camera, &sample_iterations, &sample_rms)) {
     result->stages.push_back({"sample of " + std::to_string(kSampleViews) + " views (" +
                                   std::to_string(sample_iterations) + " iterations)",
-                              total_rms(*camera, *usable, views)});
+                              sample_rms});
   }
   auto refinement = std::make_unique<Refinement>(views, basis, options, usable, camera);
   // Least squares first: on data without outliers (the common case) its result is the
