@@ -25,6 +25,7 @@ add_library(camcalib
   pipeline/covariance.cc
   pipeline/diagnostics.cc
   pipeline/initialise.cc
+  pipeline/joint.cc
   pipeline/outliers.cc
   pipeline/problem.cc
   pipeline/rig_cost.cc

@@ -13,6 +13,7 @@
 #include "pipeline/covariance.h"
 #include "pipeline/diagnostics.h"
 #include "pipeline/initialise.h"
+#include "pipeline/joint.h"
 #include "pipeline/outliers.h"
 #include "pipeline/problem.h"
 #include "pipeline/views.h"
@@ -346,9 +347,47 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
   const auto with_redundancy = [&](std::string message) {
     return redundancy.empty() ? message : message + " (" + redundancy + ")";
   };
+  // A single camera is a rig of one (pipeline/joint.h): the same joint problem, refinement,
+  // outlier rejection and covariance as a rig's, with one camera and a frame per view.
+  detail::JointProblem problem = detail::single_camera_problem(camera, basis, views, usable);
+  {
+    detail::JointCamera& joint = problem.cameras[0];
+    joint.outlier_threshold = options.outlier_threshold;
+    joint.huber_threshold = options.huber_threshold;
+    joint.max_outlier_fraction = options.max_outlier_fraction;
+    joint.needed_views = needed_views;
+  }
   detail::RefinementOutcome outcome =
-      detail::refine_with_outliers(views, options, basis, needed_views, &usable, &camera, &result);
+      detail::refine_with_outliers(options, detail::RefinementStart::kInitialised, &problem);
+  result.iterations = outcome.iterations;
+  result.converged = outcome.converged;
+  result.solver_message = outcome.solver_message;
+  result.robust_sigma_px = outcome.robust_sigma_px[0];
+  for (StageReport& stage : outcome.stages) result.stages.push_back(std::move(stage));
+  for (std::string& warning : outcome.warnings) result.warnings.push_back(std::move(warning));
+  for (detail::DroppedView& d : outcome.dropped) {
+    ViewResult& vr = result.views[static_cast<size_t>(d.view)];
+    vr.problem = d.problem;
+    vr.num_outliers = d.num_outliers;
+    vr.outlier_indices = d.outlier_indices;
+    vr.rms_all_px = d.rms_all_px;
+    vr.residuals = std::move(d.residuals);
+    vr.T_cam_board = d.T_cam_board;
+  }
   if (!outcome.ok) return fail(std::move(result), outcome.status, outcome.problem, start);
+  camera = problem.cameras[0].camera;
+  {
+    std::vector<UsableView> refined;
+    refined.reserve(problem.frames.size());
+    for (detail::JointFrame& frame : problem.frames) {
+      UsableView u = std::move(usable[static_cast<size_t>(frame.id)]);
+      u.T_cam_board = frame.T_ref_board;
+      u.inlier = std::move(frame.observations.front().inlier);
+      refined.push_back(std::move(u));
+    }
+    usable = std::move(refined);
+    problem = detail::single_camera_problem(camera, basis, views, usable);
+  }
   result.num_used_views = static_cast<int>(usable.size());
   result.camera = Camera(camera.model, camera.params, options.image_width, options.image_height);
 
@@ -401,53 +440,32 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
 
   // --- Covariance: sigma^2 (J^T J)^-1 with sigma^2 = SSR / (2N - p) ---
   result.num_free_parameters = k + 6 * result.num_used_views;
-  std::optional<detail::ReducedSystem>& final_system = outcome.final_system;
-  if (!final_system) {
-    final_system = detail::reduced_system(camera, usable, views, basis, options.num_threads);
-  }
-  detail::CovarianceResult cov = detail::invert_reduced(*final_system, basis);
-  Eigen::MatrixXd cov_basis = basis;
-  std::optional<detail::ReducedSystem> held_system;  // the system cov is of, when held
-  // A minimum on the model's first-order null value of a coefficient (ds: xi = 0, see
-  // models/model.h): the projection is determined there, that coefficient is not to first
-  // order, so J^T J is singular whatever the views. The covariance of the others is then
-  // the one with the coefficient held, and the coefficient's standard deviation 0, said
-  // in a warning, rather than a refusal that would blame the views.
-  const int null_coefficient = info.first_order_null_coefficient;
-  if (!cov.ok && null_coefficient >= 0 && result.estimated[static_cast<size_t>(null_coefficient)] &&
-      std::abs(camera.params[null_coefficient] - info.first_order_null_value) < 1e-3) {
-    std::vector<int> kept_columns;
-    for (int c = 0; c < k; ++c) {
-      if (basis(null_coefficient, c) == 0.0) kept_columns.push_back(c);
-    }
-    Eigen::MatrixXd held(basis.rows(), static_cast<int>(kept_columns.size()));
-    for (size_t c = 0; c < kept_columns.size(); ++c) {
-      held.col(static_cast<int>(c)) = basis.col(kept_columns[c]);
-    }
-    held_system = detail::reduced_system(camera, usable, views, held, options.num_threads);
-    const detail::CovarianceResult held_cov = detail::invert_reduced(*held_system, held);
-    if (held_cov.ok) {
-      cov = held_cov;
-      cov_basis = held;
-      // J has the rank of the held problem: p, and the degrees of freedom 2N - p, count
-      // the directions the data determine.
-      result.num_free_parameters = static_cast<int>(held.cols()) + 6 * result.num_used_views;
-      const std::string& name = info.param_names[static_cast<size_t>(null_coefficient)];
-      result.warnings.push_back(
-          name + " ended at " + format_px(camera.params[null_coefficient]) + ": " +
-          info.first_order_null_note + ", so these data do not determine " + name +
-          " to first order (the projection is determined: the same minimum). Its standard "
-          "deviation is reported as 0 and the others' are those with " + name +
-          " held, smaller than its freedom allows; hold " + name +
-          " (--distortion without it) or use a model without it for standard deviations "
-          "that mean what they say");
-    }
+  std::optional<detail::JointSystem>& final_system = outcome.final_system;
+  if (!final_system) final_system = detail::joint_system(problem, options.num_threads, true);
+  const detail::JointCovariance cov =
+      detail::joint_covariance(problem, *final_system, options.num_threads, false);
+  const Eigen::MatrixXd& cov_basis = cov.bases[0];
+  const int null_coefficient = cov.held[0];
+  if (cov.ok && null_coefficient >= 0) {
+    // J has the rank of the held problem: p, and the degrees of freedom 2N - p, count the
+    // directions the data determine.
+    result.num_free_parameters = static_cast<int>(cov_basis.cols()) + 6 * result.num_used_views;
+    const std::string& name = info.param_names[static_cast<size_t>(null_coefficient)];
+    result.warnings.push_back(
+        name + " ended at " + format_px(camera.params[null_coefficient]) + ": " +
+        info.first_order_null_note + ", so these data do not determine " + name +
+        " to first order (the projection is determined: the same minimum). Its standard "
+        "deviation is reported as 0 and the others' are those with " + name +
+        " held, smaller than its freedom allows; hold " + name +
+        " (--distortion without it) or use a model without it for standard deviations "
+        "that mean what they say");
   }
   if (!cov.ok) {
     std::string what = "the data do not determine the camera";
-    if (cov.weakest_parameter >= 0) {
-      what += std::string(" (") + result.camera.param_name(cov.weakest_parameter) +
-              " is least determined)";
+    if (cov.weakest.size() == k && k > 0) {
+      int weakest = 0;
+      (basis * cov.weakest).cwiseAbs().maxCoeff(&weakest);
+      what += std::string(" (") + result.camera.param_name(weakest) + " is least determined)";
     }
     return fail(std::move(result), Status::kDegenerateViews,
                 with_redundancy(what + ": the views are (nearly) parallel or too few; tilt "
@@ -456,14 +474,13 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
                 start);
   }
   result.camera_frame_covariance = detail::camera_frame_covariance(
-      held_system && cov_basis.cols() < basis.cols() ? *held_system : *final_system, cov,
-      cov_basis);
+      cov.held_system ? *cov.held_system : *final_system, cov.inverse, cov_basis);
   const int dof = 2 * result.num_points - result.num_free_parameters;
   // Also with every parameter held (k = 0): the noise of the residuals, for the summary.
   if (dof > 0) result.pixel_noise_px = std::sqrt(ssr / dof);
   if (dof > 0 && k > 0) {
     const double sigma2 = ssr / dof;
-    result.covariance = sigma2 * cov_basis * cov.covariance_tangent * cov_basis.transpose();
+    result.covariance = sigma2 * cov_basis * cov.inverse * cov_basis.transpose();
     result.std_dev = result.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
   } else if (k > 0) {
     result.warnings.push_back("no redundancy (2 x points <= free parameters): standard "

@@ -14,6 +14,7 @@
 
 #include "pipeline/cost.h"
 #include "pipeline/covariance.h"
+#include "pipeline/joint.h"
 #include "pipeline/outliers.h"
 #include "pipeline/problem.h"
 #include "pipeline/rig_cost.h"
@@ -192,8 +193,6 @@ struct CameraState {
   CameraModel model = CameraModel::kPinholeRadtan;
   CameraParams params;
   Eigen::MatrixXd basis;  // n x k: the free directions of its parameters.
-  int offset = 0;         // Of its k parameters in the reduced system.
-  int pose_offset = -1;   // Of its T_cam_ref tangent (-1: the reference).
   SE3 T_cam_ref;
   CalibrationResult alone;  // calibrate() on its views alone.
   std::vector<std::vector<char>> inlier;  // Per view, per point.
@@ -220,248 +219,6 @@ bool view_residuals(const CameraState& camera, const SE3& T_ref_board, const Vie
   return ok;
 }
 
-// The Gauss-Newton normal equations of the joint problem at the current point with the
-// frame poses eliminated (the Schur complement; docs/method.md, "Rigs"), over the
-// parameters x = [each camera's free directions; each non-reference T_cam_ref tangent]:
-//   S = H_xx - sum_f H_xf H_ff^-1 H_fx,   b = g_x - sum_f H_xf H_ff^-1 g_f
-// for r = projected - observed over the inliers, the tangents [rho; phi] of left
-// perturbations. One pass over the frames (linear in their number), shared out in fixed
-// chunks of frames whose sums are added in chunk order: the same bits on any number of
-// threads. With `keep_frames`, each frame's blocks stay for the back-substitution of a
-// Gauss-Newton step. With `per_camera`, each camera's part of S with the frames
-// eliminated, R_c = sum_f E_f^T H_c,f E_f, E_f = [I; -H_ff^-1 H_fx] (the normal matrix of
-// its residuals after the frame poses are profiled out: sum_c R_c = S), and its share of
-// the frames' degrees of freedom, sum_f tr(H_ff^-1 H_c,ff) (sum over cameras: 6 per frame),
-// for the per-camera noise of the covariance (see the covariance below).
-struct RigFrameBlocks {
-  Eigen::LDLT<Eigen::Matrix<double, 6, 6>> H_ff;
-  Eigen::MatrixXd H_xf;  // size x 6
-  Vector6d g_f = Vector6d::Zero();
-};
-
-struct RigSystem {
-  bool ok = false;
-  Eigen::MatrixXd S;
-  Eigen::VectorXd b;
-  double ssr = 0.0;
-  std::vector<RigFrameBlocks> frames;  // Per frame, with keep_frames (empty for unused ones).
-  std::vector<Eigen::MatrixXd> R;      // Per camera, with per_camera: size x size.
-  std::vector<double> frame_leverage;  // Per camera, with per_camera.
-  // With per_camera, for the expected SSR of each camera (rig_noise_variances()): per frame,
-  // H_ff^-1 and each camera's M_c = H_c,fx - H_c,ff G (6 x size, G = H_ff^-1 H_fx: its rows
-  // of the full Hessian carried through the elimination E); and per camera pair
-  // sum_f tr(H_ff^-1 H_c,ff H_ff^-1 H_d,ff).
-  struct FrameCamera {
-    size_t camera = 0;
-    Eigen::Matrix<double, 6, Eigen::Dynamic> M;
-  };
-  std::vector<Eigen::Matrix<double, 6, 6>> frame_inverse;
-  std::vector<std::vector<FrameCamera>> frame_cameras;
-  Eigen::MatrixXd frame_pairs;  // num_cameras x num_cameras.
-};
-
-RigSystem rig_system(const std::vector<CameraState>& cameras,
-                     const std::vector<std::vector<Observation>>& frame_observations,
-                     const std::vector<SE3>& T_ref_board, const RigObservations& rig, int size,
-                     int num_threads, bool keep_frames, bool per_camera = false) {
-  RigSystem system;
-  if (keep_frames) system.frames.resize(frame_observations.size());
-  if (per_camera) {
-    system.frame_inverse.resize(frame_observations.size());
-    system.frame_cameras.resize(frame_observations.size());
-  }
-  const size_t num_cameras = cameras.size();
-  struct Partial {
-    Eigen::MatrixXd S;
-    Eigen::VectorXd b;
-    double ssr = 0.0;
-    bool ok = true;
-    std::vector<Eigen::MatrixXd> R;
-    std::vector<double> frame_leverage;
-    Eigen::MatrixXd frame_pairs;
-  };
-  const size_t num_frames = frame_observations.size();
-  std::vector<Partial> partials((num_frames + detail::kViewsPerChunk - 1) / detail::kViewsPerChunk);
-  using Local = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCameraParams + 6,
-                              kMaxCameraParams + 6>;
-  using LocalFrame = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxCameraParams + 6, 6>;
-  using LocalVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCameraParams + 6, 1>;
-  // One camera's blocks in one frame (local rows: its free directions, then its pose), kept
-  // with per_camera until the frame is eliminated.
-  struct ObservationBlocks {
-    size_t camera = 0;
-    std::array<int, kMaxCameraParams + 6> rows{};  // Local row -> row of x.
-    Local H_ll;
-    LocalFrame H_lf;
-    Eigen::Matrix<double, 6, 6> H_ff;
-  };
-  detail::parallel_over_views(num_frames, num_threads, [&](int chunk, size_t begin, size_t end) {
-    Partial& partial = partials[static_cast<size_t>(chunk)];
-    partial.S.setZero(size, size);
-    partial.b.setZero(size);
-    if (per_camera) {
-      partial.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
-      partial.frame_leverage.assign(num_cameras, 0.0);
-      partial.frame_pairs.setZero(static_cast<Eigen::Index>(num_cameras),
-                                  static_cast<Eigen::Index>(num_cameras));
-    }
-    Eigen::MatrixXd H_xf(size, 6);
-    Eigen::Matrix<double, 6, Eigen::Dynamic> H_ff_inv_H_fx(6, size);
-    Eigen::MatrixXd H_lf_G;
-    std::vector<ObservationBlocks> observation_blocks;
-    for (size_t f = begin; f < end; ++f) {
-      if (frame_observations[f].empty()) continue;
-      H_xf.setZero();
-      Eigen::Matrix<double, 6, 6> H_ff = Eigen::Matrix<double, 6, 6>::Zero();
-      Vector6d g_f = Vector6d::Zero();
-      const Eigen::Matrix3d R_ref_board = T_ref_board[f].rotation();
-      observation_blocks.clear();
-      for (const Observation& o : frame_observations[f]) {
-        const CameraState& camera = cameras[static_cast<size_t>(o.camera)];
-        const View& view = rig.cameras[static_cast<size_t>(o.camera)].views[static_cast<size_t>(o.view)];
-        const std::vector<char>& inlier = camera.inlier[static_cast<size_t>(o.view)];
-        const int k = static_cast<int>(camera.basis.cols());
-        const bool has_pose = camera.pose_offset >= 0;
-        const int local = k + (has_pose ? 6 : 0);
-        Local H_ll = Local::Zero(local, local);
-        LocalFrame H_lf = LocalFrame::Zero(local, 6);
-        Eigen::Matrix<double, 6, 6> H_ff_o = Eigen::Matrix<double, 6, 6>::Zero();
-        LocalVector g_l = LocalVector::Zero(local);
-        const Eigen::Matrix3d R_cam_ref = camera.T_cam_ref.rotation();
-        Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCameraParams + 6> J_l(2, local);
-        ParamJacobian J_params;
-        Eigen::Matrix<double, 2, 3> J_point;
-        for (size_t i = 0; i < view.board_points.size(); ++i) {
-          if (!inlier[i]) continue;
-          const Eigen::Vector2d& b = view.board_points[i];
-          const Eigen::Vector3d p_ref = R_ref_board * Eigen::Vector3d(b.x(), b.y(), 0.0) +
-                                        T_ref_board[f].translation();
-          const Eigen::Vector3d p_cam = R_cam_ref * p_ref + camera.T_cam_ref.translation();
-          Eigen::Vector2d pixel;
-          if (!project_with_model(camera.model, camera.params.data(), p_cam, &pixel, &J_params,
-                                  &J_point)) {
-            partial.ok = false;
-            return;
-          }
-          const Eigen::Vector2d r = pixel - view.image_points[i];
-          // Coefficient-wise (lazy) products: these matrices are at most 2 x 22, where
-          // Eigen's blocked product for dynamic sizes costs more than the arithmetic.
-          if (k > 0) J_l.leftCols(k).noalias() = J_params.lazyProduct(camera.basis);
-          if (has_pose) {
-            J_l.block<2, 3>(0, k) = J_point;
-            J_l.block<2, 3>(0, k + 3) = -J_point * skew(p_cam);
-          }
-          const Eigen::Matrix<double, 2, 3> J_ref = J_point * R_cam_ref;
-          Eigen::Matrix<double, 2, 6> J_f;
-          J_f.leftCols<3>() = J_ref;
-          J_f.rightCols<3>() = -J_ref * skew(p_ref);
-          // The upper triangle only (the lower one is copied after the view's points).
-          for (int a = 0; a < local; ++a) {
-            for (int c = a; c < local; ++c) H_ll(a, c) += J_l(0, a) * J_l(0, c) + J_l(1, a) * J_l(1, c);
-          }
-          H_lf.noalias() += J_l.transpose().lazyProduct(J_f);
-          H_ff_o.noalias() += J_f.transpose() * J_f;
-          g_l.noalias() += J_l.transpose().lazyProduct(r);
-          g_f.noalias() += J_f.transpose() * r;
-          partial.ssr += r.squaredNorm();
-        }
-        for (int a = 1; a < local; ++a) {
-          for (int c = 0; c < a; ++c) H_ll(a, c) = H_ll(c, a);
-        }
-        // Scatter the local blocks into the camera's and its pose's rows.
-        const auto row = [&](int l) { return l < k ? camera.offset + l : camera.pose_offset + (l - k); };
-        for (int a = 0; a < local; ++a) {
-          H_xf.row(row(a)) += H_lf.row(a);
-          partial.b[row(a)] += g_l[a];
-          for (int c = 0; c < local; ++c) partial.S(row(a), row(c)) += H_ll(a, c);
-        }
-        H_ff += H_ff_o;
-        if (per_camera) {
-          ObservationBlocks blocks;
-          blocks.camera = static_cast<size_t>(o.camera);
-          for (int a = 0; a < local; ++a) blocks.rows[static_cast<size_t>(a)] = row(a);
-          blocks.H_ll = H_ll;
-          blocks.H_lf = H_lf;
-          blocks.H_ff = H_ff_o;
-          observation_blocks.push_back(blocks);
-        }
-      }
-      const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H_ff);
-      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
-        partial.ok = false;
-        return;
-      }
-      H_ff_inv_H_fx = ldlt.solve(H_xf.transpose());
-      partial.S.noalias() -= H_xf * H_ff_inv_H_fx;
-      partial.b.noalias() -= H_ff_inv_H_fx.transpose() * g_f;
-      if (keep_frames) system.frames[f] = {ldlt, H_xf, g_f};
-      // E^T H_o E = H_xx - H_xf G - G^T H_fx + G^T H_ff G, G = H_ff^-1 H_fx (this frame's),
-      // H_xx and H_xf nonzero only in the observation's local rows.
-      for (const ObservationBlocks& blocks : observation_blocks) {
-        Eigen::MatrixXd& R = partial.R[blocks.camera];
-        const int local = static_cast<int>(blocks.H_ll.rows());
-        H_lf_G.noalias() = blocks.H_lf * H_ff_inv_H_fx;  // local x size
-        for (int a = 0; a < local; ++a) {
-          const int row = blocks.rows[static_cast<size_t>(a)];
-          R.row(row) -= H_lf_G.row(a);
-          R.col(row) -= H_lf_G.row(a).transpose();
-          for (int c = 0; c < local; ++c) R(row, blocks.rows[static_cast<size_t>(c)]) += blocks.H_ll(a, c);
-        }
-        R.noalias() += H_ff_inv_H_fx.transpose() * (blocks.H_ff * H_ff_inv_H_fx);
-        partial.frame_leverage[blocks.camera] += ldlt.solve(blocks.H_ff).trace();
-      }
-      if (per_camera) {
-        std::vector<RigSystem::FrameCamera>& out = system.frame_cameras[f];
-        std::vector<Eigen::Matrix<double, 6, 6>> camera_H_ff;
-        for (const ObservationBlocks& blocks : observation_blocks) {
-          size_t i = 0;
-          while (i < out.size() && out[i].camera != blocks.camera) ++i;
-          if (i == out.size()) {
-            out.push_back({blocks.camera, Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, size)});
-            camera_H_ff.push_back(Eigen::Matrix<double, 6, 6>::Zero());
-          }
-          out[i].M.noalias() -= blocks.H_ff * H_ff_inv_H_fx;
-          for (int a = 0; a < static_cast<int>(blocks.H_ll.rows()); ++a) {
-            out[i].M.col(blocks.rows[static_cast<size_t>(a)]) += blocks.H_lf.row(a).transpose();
-          }
-          camera_H_ff[i] += blocks.H_ff;
-        }
-        const Eigen::Matrix<double, 6, 6> H_ff_inv = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
-        system.frame_inverse[f] = H_ff_inv;
-        for (size_t i = 0; i < out.size(); ++i) {
-          const Eigen::Matrix<double, 6, 6> A = H_ff_inv * camera_H_ff[i];
-          for (size_t j = 0; j < out.size(); ++j) {
-            partial.frame_pairs(static_cast<Eigen::Index>(out[i].camera),
-                                static_cast<Eigen::Index>(out[j].camera)) +=
-                (A * H_ff_inv * camera_H_ff[j]).trace();
-          }
-        }
-      }
-    }
-  });
-  system.S.setZero(size, size);
-  system.b.setZero(size);
-  if (per_camera) {
-    system.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
-    system.frame_leverage.assign(num_cameras, 0.0);
-    system.frame_pairs.setZero(static_cast<Eigen::Index>(num_cameras),
-                               static_cast<Eigen::Index>(num_cameras));
-  }
-  for (const Partial& partial : partials) {
-    if (!partial.ok) return system;
-    system.S += partial.S;
-    system.b += partial.b;
-    system.ssr += partial.ssr;
-    for (size_t c = 0; c < system.R.size(); ++c) {
-      system.R[c] += partial.R[c];
-      system.frame_leverage[c] += partial.frame_leverage[c];
-    }
-    if (per_camera && partial.frame_pairs.size() > 0) system.frame_pairs += partial.frame_pairs;
-  }
-  system.ok = system.S.allFinite() && system.b.allFinite() && std::isfinite(system.ssr);
-  return system;
-}
-
 // Each camera's noise variance sigma_c^2 from the residuals of the unweighted fit, unbiased
 // when the cameras' noise differs. The residuals are r = (I - P) e, P = J H^-1 J^T, with
 // e's covariance sum_d sigma_d^2 D_d (D_d: camera d's rows), so
@@ -471,10 +228,10 @@ RigSystem rig_system(const std::vector<CameraState>& cameras,
 // too). With the frames eliminated, H^-1 = E S^-1 E^T + F (F the frames' blocks H_ff^-1), and
 //   tr(H^-1 H_d H^-1 H_c) = tr(S^-1 R_d S^-1 R_c) + 2 sum_f tr(H_ff^-1 M_c,f S^-1 M_d,f^T)
 //                           + sum_f tr(H_ff^-1 H_d,ff H_ff^-1 H_c,ff)
-// (rig_system's R_c, M_c,f and frame_pairs). Over d, T_cd adds up to 2 N_c - tr(H^-1 H_c),
+// (detail::joint_system's R_c, M_c,f and frame_pairs). Over d, T_cd adds up to 2 N_c - tr(H^-1 H_c),
 // the per-camera shares of the degrees of freedom: equal noise gives SSR_c / dof_c back in
 // expectation. False when the system is singular or a variance is not positive.
-bool rig_noise_variances(const RigSystem& system, const Eigen::MatrixXd& S_inv,
+bool rig_noise_variances(const detail::JointSystem& system, const Eigen::MatrixXd& S_inv,
                          const std::vector<double>& leverage, const std::vector<int>& points,
                          const std::vector<double>& ssr, std::vector<double>* variances) {
   const Eigen::Index C = static_cast<Eigen::Index>(points.size());
@@ -518,108 +275,6 @@ bool rig_noise_variances(const RigSystem& system, const Eigen::MatrixXd& S_inv,
   }
   variances->assign(x.data(), x.data() + C);
   return true;
-}
-
-// S^-1 after Jacobi scaling, as for one camera (detail::invert_jacobi_scaled); false when S
-// is (nearly) singular, with `*weakest` the index of the least determined direction.
-bool invert(const Eigen::MatrixXd& S, Eigen::MatrixXd* inverse, int* weakest) {
-  Eigen::VectorXd direction;
-  if (detail::invert_jacobi_scaled(S, inverse, &direction)) return true;
-  if (direction.size() > 0) direction.cwiseAbs().maxCoeff(weakest);
-  return false;
-}
-
-// Gauss-Newton on the joint problem from a point near its minimum, without Ceres, as
-// detail::gauss_newton_polish does for one camera: each step solves the reduced system and
-// back-substitutes the frame poses. Stops at the minimum as the tolerances define it (a
-// relative step below `parameter_tolerance`, or a predicted decrease of the sum of squares
-// below `function_tolerance` of it) and returns true, with `*iterations` the steps taken;
-// false if a step fails to lower the cost, the system is singular (Ceres' damped steps are
-// the way on from there) or `max_iterations` do not reach the minimum, with every camera,
-// pose and frame at the last point evaluated whose cost did not rise (a step that raised
-// it, or one not evaluated, undone) and `*iterations` the steps that led there.
-bool rig_gauss_newton(const std::vector<std::vector<Observation>>& frame_observations,
-                      const RigObservations& rig, int size, const CalibrationOptions& solver,
-                      std::vector<CameraState>* cameras, std::vector<SE3>* T_ref_board,
-                      int* iterations) {
-  // The last point whose cost was evaluated and did not rise: where giving up returns to,
-  // so that Ceres goes on from the lowest cost reached, not from the start.
-  std::vector<CameraParams> kept_params;
-  std::vector<SE3> kept_T_cam_ref;
-  std::vector<SE3> kept_T_ref_board;
-  int kept_steps = 0;
-  const auto keep = [&] {
-    kept_params.clear();
-    kept_T_cam_ref.clear();
-    for (const CameraState& camera : *cameras) {
-      kept_params.push_back(camera.params);
-      kept_T_cam_ref.push_back(camera.T_cam_ref);
-    }
-    kept_T_ref_board = *T_ref_board;
-  };
-  keep();
-  const auto give_up = [&] {
-    for (size_t c = 0; c < cameras->size(); ++c) {
-      (*cameras)[c].params = kept_params[c];
-      (*cameras)[c].T_cam_ref = kept_T_cam_ref[c];
-    }
-    *T_ref_board = kept_T_ref_board;
-    *iterations = kept_steps;
-    return false;
-  };
-  double previous_ssr = std::numeric_limits<double>::infinity();
-  for (int iteration = 0; iteration < solver.max_iterations; ++iteration) {
-    *iterations = iteration;
-    RigSystem system = rig_system(*cameras, frame_observations, *T_ref_board, rig, size,
-                                  solver.num_threads, true);
-    if (!system.ok || !(system.ssr <= previous_ssr * (1.0 + 1e-12))) return give_up();
-    keep();  // The cost did not rise: the point to come back to.
-    kept_steps = iteration;
-    Eigen::MatrixXd inverse;
-    int weakest = -1;
-    if (!invert(system.S, &inverse, &weakest)) return give_up();
-    const Eigen::VectorXd dx = size > 0 ? Eigen::VectorXd(-inverse * system.b) : Eigen::VectorXd();
-    // g^T H^-1 g by blocks: the reduced part plus each frame's.
-    double predicted_decrease = size > 0 ? -dx.dot(system.b) : 0.0;
-    double step_norm = 0.0;
-    std::vector<CameraParams> camera_steps(cameras->size());
-    for (size_t c = 0; c < cameras->size(); ++c) {
-      const CameraState& camera = (*cameras)[c];
-      const int k = static_cast<int>(camera.basis.cols());
-      camera_steps[c] = k > 0 ? CameraParams(camera.basis * dx.segment(camera.offset, k))
-                              : CameraParams(CameraParams::Zero(camera.params.size()));
-      step_norm = std::max(
-          step_norm, camera_steps[c].cwiseQuotient(camera.params.cwiseAbs().cwiseMax(1.0)).norm());
-      if (camera.pose_offset >= 0) {
-        step_norm = std::max(step_norm, dx.segment<6>(camera.pose_offset).norm());
-      }
-    }
-    std::vector<Vector6d> frame_steps(T_ref_board->size(), Vector6d::Zero());
-    for (size_t f = 0; f < frame_observations.size(); ++f) {
-      if (frame_observations[f].empty()) continue;
-      const RigFrameBlocks& blocks = system.frames[f];
-      frame_steps[f] = -blocks.H_ff.solve(
-          size > 0 ? Vector6d(blocks.g_f + blocks.H_xf.transpose() * dx) : blocks.g_f);
-      step_norm = std::max(step_norm, frame_steps[f].norm());
-      predicted_decrease += blocks.g_f.dot(blocks.H_ff.solve(blocks.g_f));
-    }
-    if (!std::isfinite(step_norm) || !std::isfinite(predicted_decrease)) return give_up();
-    if (step_norm < solver.parameter_tolerance) return true;  // At the minimum, to the tolerance.
-    for (size_t c = 0; c < cameras->size(); ++c) {
-      CameraState& camera = (*cameras)[c];
-      camera.params += camera_steps[c];
-      if (camera.pose_offset >= 0) {
-        camera.T_cam_ref = SE3::exp(dx.segment<6>(camera.pose_offset)) * camera.T_cam_ref;
-      }
-    }
-    for (size_t f = 0; f < frame_observations.size(); ++f) {
-      if (!frame_observations[f].empty()) (*T_ref_board)[f] = SE3::exp(frame_steps[f]) * (*T_ref_board)[f];
-    }
-    *iterations = iteration + 1;
-    if (predicted_decrease <= solver.function_tolerance * system.ssr) return true;
-    previous_ssr = system.ssr;
-  }
-  return give_up();
 }
 
 std::string join(const std::vector<std::string>& names) {
@@ -877,212 +532,70 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     }
   }
 
-  // --- Frame poses from the first camera that saw each ---
-  std::vector<SE3> T_ref_board(num_frames);
-  std::vector<double> frame_blocks(7 * num_frames, 0.0);
-  for (size_t f = 0; f < num_frames; ++f) {
-    if (frame_observations[f].empty()) continue;
-    const Observation& o = frame_observations[f].front();
-    const CameraState& camera = cameras[static_cast<size_t>(o.camera)];
-    T_ref_board[f] = camera.T_cam_ref.inverse() * camera.alone.views[static_cast<size_t>(o.view)].T_cam_board;
-  }
-
-  // --- The joint problem ---
-  int size = 0;
-  for (CameraState& camera : cameras) {
-    camera.offset = size;
-    size += static_cast<int>(camera.basis.cols());
-  }
-  for (size_t c = 1; c < num_cameras; ++c) {
-    cameras[c].pose_offset = size;
-    size += 6;
-  }
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  SE3Manifold se3_manifold;
-  std::vector<std::unique_ptr<LinearSubspaceManifold>> subspaces(num_cameras);
-  std::vector<CameraParams> camera_blocks(num_cameras);
-  std::vector<std::array<double, 7>> pose_blocks(num_cameras);
-  std::deque<ViewReprojectionCost> reference_costs;
-  std::deque<RigViewCost> rig_costs;
-  struct Block {
-    Observation o;
-    std::vector<double>* sqrt_weights;
-    bool dropped = false;  // Mostly outliers in the joint solve: weights 0, not judged again.
-  };
-  std::vector<Block> blocks;
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  // --- The joint problem: one camera's (pipeline/joint.h) with every camera ---
+  // Each frame's pose from the first camera that saw it; each camera at its own minimum
+  // and pose, so Gauss-Newton first (detail::RefinementStart::kNearMinimum).
+  detail::JointProblem problem;
   for (size_t c = 0; c < num_cameras; ++c) {
-    camera_blocks[c] = cameras[c].params;
-    cameras[c].T_cam_ref.to_parameters(pose_blocks[c].data());
+    const CalibrationOptions& camera_options = options.cameras[options.cameras.size() == 1 ? 0 : c];
+    detail::JointCamera joint;
+    joint.name = rig.cameras[c].name;
+    joint.camera = {cameras[c].model, cameras[c].params};
+    joint.basis = cameras[c].basis;
+    joint.T_cam_ref = cameras[c].T_cam_ref;
+    joint.reference = c == 0;
+    joint.views = &rig.cameras[c].views;
+    joint.outlier_threshold = camera_options.outlier_threshold;
+    joint.huber_threshold = camera_options.huber_threshold;
+    joint.max_outlier_fraction = camera_options.max_outlier_fraction;
+    joint.needed_views = 1;
+    problem.cameras.push_back(std::move(joint));
   }
   for (size_t f = 0; f < num_frames; ++f) {
     if (frame_observations[f].empty()) continue;
-    double* frame_block = &frame_blocks[7 * f];
-    T_ref_board[f].to_parameters(frame_block);
+    detail::JointFrame frame;
+    frame.id = static_cast<int>(f);
+    frame.name = rig.frame_names[f];
+    const Observation& first = frame_observations[f].front();
+    const CameraState& camera = cameras[static_cast<size_t>(first.camera)];
+    frame.T_ref_board = camera.T_cam_ref.inverse() *
+                        camera.alone.views[static_cast<size_t>(first.view)].T_cam_board;
     for (const Observation& o : frame_observations[f]) {
-      const size_t c = static_cast<size_t>(o.camera);
-      const View& view = rig.cameras[c].views[static_cast<size_t>(o.view)];
-      std::vector<double>* weights = nullptr;
-      if (c == 0) {
-        reference_costs.emplace_back(cameras[c].model, view.board_points, view.image_points);
-        problem.AddResidualBlock(&reference_costs.back(), nullptr, camera_blocks[c].data(),
-                                 frame_block);
-        weights = &reference_costs.back().sqrt_weights();
-      } else {
-        rig_costs.emplace_back(cameras[c].model, view.board_points, view.image_points);
-        problem.AddResidualBlock(&rig_costs.back(), nullptr, camera_blocks[c].data(),
-                                 pose_blocks[c].data(), frame_block);
-        weights = &rig_costs.back().sqrt_weights();
-      }
-      const std::vector<char>& inlier = cameras[c].inlier[static_cast<size_t>(o.view)];
-      for (size_t i = 0; i < inlier.size(); ++i) (*weights)[i] = inlier[i] ? 1.0 : 0.0;
-      blocks.push_back({o, weights, false});
+      frame.observations.push_back(
+          {o.camera, o.view, cameras[static_cast<size_t>(o.camera)].inlier[static_cast<size_t>(o.view)]});
     }
-    problem.SetManifold(frame_block, &se3_manifold);
-    ordering->AddElementToGroup(frame_block, 0);
+    problem.frames.push_back(std::move(frame));
   }
+  detail::RefinementOutcome outcome =
+      detail::refine_with_outliers(solver, detail::RefinementStart::kNearMinimum, &problem);
+  result.iterations = outcome.iterations;
+  result.converged = outcome.converged;
+  const std::string solver_message = outcome.solver_message;
+  for (std::string& warning : outcome.warnings) result.warnings.push_back(std::move(warning));
+  for (const detail::DroppedView& d : outcome.dropped) {
+    ViewResult& vr = result.cameras[static_cast<size_t>(d.camera)].calibration.views[static_cast<size_t>(d.view)];
+    vr.used = false;
+    vr.num_outliers = d.num_outliers;
+    vr.problem = d.problem;
+  }
+  if (!outcome.ok) return fail(std::move(result), outcome.status, outcome.problem, start);
+  // Back from the problem: cameras, their poses, the frames' poses and who saw them, flags.
+  std::vector<SE3> T_ref_board(num_frames);
+  for (auto& list : frame_observations) list.clear();
   for (size_t c = 0; c < num_cameras; ++c) {
-    double* block = camera_blocks[c].data();
-    const int n = static_cast<int>(camera_blocks[c].size());
-    const int k = static_cast<int>(cameras[c].basis.cols());
-    if (k == 0) {
-      problem.SetParameterBlockConstant(block);
-    } else if (k < n) {
-      subspaces[c] = std::make_unique<LinearSubspaceManifold>(cameras[c].basis);
-      problem.SetManifold(block, subspaces[c].get());
-    }
-    ordering->AddElementToGroup(block, 1);
-    if (c > 0) {
-      problem.SetManifold(pose_blocks[c].data(), &se3_manifold);
-      ordering->AddElementToGroup(pose_blocks[c].data(), 1);
+    cameras[c].params = problem.cameras[c].camera.params;
+    cameras[c].T_cam_ref = problem.cameras[c].T_cam_ref;
+    if (outcome.robust_sigma_px[c] > 0.0) {
+      result.cameras[c].calibration.robust_sigma_px = outcome.robust_sigma_px[c];
     }
   }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_ordering = ordering;
-  solver_options.linear_solver_type = ceres::DENSE_SCHUR;  // Reduced system: cameras + poses.
-  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  solver_options.max_num_iterations = solver.max_iterations;
-  solver_options.initial_trust_region_radius = 1e8;
-  solver_options.num_threads = std::max(1, solver.num_threads);
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.function_tolerance = solver.function_tolerance;
-  solver_options.gradient_tolerance = solver.gradient_tolerance;
-  solver_options.parameter_tolerance = solver.parameter_tolerance;
-  const auto read_back = [&] {
-    for (size_t c = 0; c < num_cameras; ++c) {
-      cameras[c].params = camera_blocks[c];
-      if (c > 0) cameras[c].T_cam_ref = SE3::from_parameters(pose_blocks[c].data());
+  for (const detail::JointFrame& frame : problem.frames) {
+    const size_t f = static_cast<size_t>(frame.id);
+    T_ref_board[f] = frame.T_ref_board;
+    for (const detail::JointObservation& o : frame.observations) {
+      frame_observations[f].push_back({o.camera, frame.id, o.view});
+      cameras[static_cast<size_t>(o.camera)].inlier[static_cast<size_t>(o.view)] = o.inlier;
     }
-    for (size_t f = 0; f < num_frames; ++f) {
-      if (!frame_observations[f].empty()) T_ref_board[f] = SE3::from_parameters(&frame_blocks[7 * f]);
-    }
-  };
-  const auto load_blocks = [&] {
-    for (size_t c = 0; c < num_cameras; ++c) {
-      camera_blocks[c] = cameras[c].params;
-      cameras[c].T_cam_ref.to_parameters(pose_blocks[c].data());
-    }
-    for (size_t f = 0; f < num_frames; ++f) {
-      if (!frame_observations[f].empty()) T_ref_board[f].to_parameters(&frame_blocks[7 * f]);
-    }
-  };
-  // The joint least-squares fit on the current inliers. The start (each camera alone, the
-  // poses averaged) is next to the minimum: Gauss-Newton on the reduced system reaches it
-  // in a few steps, each one pass over the frames.
-  // Ceres (Levenberg-Marquardt, damped) where Gauss-Newton fails (a step that does not lower
-  // the cost, or a singular system such as a ds camera at xi = 0), from the last point whose
-  // cost did not rise (its steps counted in the iterations).
-  std::string solver_message;
-  const auto solve = [&] {
-    int gauss_newton_iterations = 0;
-    if (rig_gauss_newton(frame_observations, rig, size, solver, &cameras, &T_ref_board,
-                         &gauss_newton_iterations)) {
-      result.iterations += gauss_newton_iterations;
-      result.converged = true;
-      solver_message = "Gauss-Newton on the reduced system: converged in " +
-                       std::to_string(gauss_newton_iterations) + " steps";
-      return;
-    }
-    result.iterations += gauss_newton_iterations;
-    load_blocks();
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, &problem, &summary);
-    read_back();
-    result.iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
-    result.converged = summary.termination_type == ceres::CONVERGENCE;
-    solver_message = summary.message;
-  };
-  solve();
-
-  // --- Outliers, per camera: each camera's own robust sigma, to a fixed point ---
-  std::vector<Eigen::Vector2d> residuals;
-  bool settled = !solver.reject_outliers;
-  for (int round = 0; solver.reject_outliers && round < detail::kMaxRejectionRounds; ++round) {
-    std::vector<std::vector<double>> norms(num_cameras);
-    for (const Block& block : blocks) {
-      if (block.dropped) continue;
-      const size_t c = static_cast<size_t>(block.o.camera);
-      view_residuals(cameras[c], T_ref_board[static_cast<size_t>(block.o.frame)],
-                     rig.cameras[c].views[static_cast<size_t>(block.o.view)], &residuals);
-      const std::vector<char>& inlier = cameras[c].inlier[static_cast<size_t>(block.o.view)];
-      for (size_t i = 0; i < residuals.size(); ++i) {
-        if (inlier[i]) norms[c].push_back(residuals[i].norm());
-      }
-    }
-    std::vector<double> threshold(num_cameras, 0.0);
-    for (size_t c = 0; c < num_cameras; ++c) {
-      const double sigma = std::max(detail::robust_sigma_of_norms(&norms[c]), detail::kMinRobustSigmaPx);
-      threshold[c] = options.cameras[options.cameras.size() == 1 ? 0 : c].outlier_threshold * sigma;
-    }
-    bool changed = false;
-    for (Block& block : blocks) {
-      if (block.dropped) continue;
-      const size_t c = static_cast<size_t>(block.o.camera);
-      view_residuals(cameras[c], T_ref_board[static_cast<size_t>(block.o.frame)],
-                     rig.cameras[c].views[static_cast<size_t>(block.o.view)], &residuals);
-      std::vector<char>& inlier = cameras[c].inlier[static_cast<size_t>(block.o.view)];
-      int outliers = 0;
-      for (size_t i = 0; i < residuals.size(); ++i) {
-        const char in = residuals[i].norm() <= threshold[c] ? 1 : 0;
-        if (in != inlier[i]) changed = true;
-        inlier[i] = in;
-        if (!in) ++outliers;
-        (*block.sqrt_weights)[i] = in ? 1.0 : 0.0;
-      }
-      // As calibrate() does: a view that is mostly outliers is dropped.
-      const double max_fraction = options.cameras[options.cameras.size() == 1 ? 0 : c].max_outlier_fraction;
-      const int inliers = static_cast<int>(residuals.size()) - outliers;
-      if (outliers > max_fraction * static_cast<double>(residuals.size()) || inliers < 4) {
-        block.dropped = true;
-        changed = true;
-        std::fill(block.sqrt_weights->begin(), block.sqrt_weights->end(), 0.0);
-        const size_t f = static_cast<size_t>(block.o.frame);
-        ViewResult& vr = result.cameras[c].calibration.views[static_cast<size_t>(block.o.view)];
-        vr.used = false;
-        vr.num_outliers = outliers;
-        vr.problem = std::to_string(outliers) + " of its " + std::to_string(residuals.size()) +
-                     " points are outliers in the joint solve (residual above " +
-                     format_number(threshold[c]) + " px); dropped";
-        result.warnings.push_back("camera " + rig.cameras[c].name + ", frame " +
-                                  rig.frame_names[f] + " dropped: " + vr.problem);
-        std::vector<Observation>& list = frame_observations[f];
-        list.erase(std::remove_if(list.begin(), list.end(),
-                                  [&](const Observation& o) { return o.camera == block.o.camera; }),
-                   list.end());
-      }
-    }
-    if (!changed) {
-      settled = true;
-      break;
-    }
-    solve();
-  }
-  if (!settled) {
-    result.warnings.push_back("outlier rejection in the joint solve did not settle in " +
-                              std::to_string(detail::kMaxRejectionRounds) + " rounds");
   }
 
   // --- Residuals per camera, view and frame ---
@@ -1177,86 +690,43 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   }
 
   // --- Covariance, the frame poses eliminated, each camera with its own pixel noise ---
-  result.num_free_parameters = size + 6 * used_frames;
   const int threads = solver.num_threads;
-  RigSystem system =
-      rig_system(cameras, frame_observations, T_ref_board, rig, size, threads, false, true);
-  Eigen::MatrixXd inverse;
-  int weakest = -1;
-  bool inverted = system.ok && invert(system.S, &inverse, &weakest);
-  if (!inverted) {
-    // As calibrate() does: a camera whose minimum is on its model's first-order null value
-    // of a coefficient (ds: xi = 0) leaves S singular whatever the views; the covariance is
-    // then the one with that coefficient held, its standard deviation 0, said in a warning.
-    std::vector<std::string> held_names;
-    std::vector<CameraState> held = cameras;
-    for (size_t c = 0; c < num_cameras; ++c) {
-      const ModelInfo& info = model_info(cameras[c].model);
-      const int null = info.first_order_null_coefficient;
-      const Eigen::MatrixXd& basis = cameras[c].basis;
-      if (null < 0 || null >= basis.rows() ||
-          std::abs(cameras[c].params[null] - info.first_order_null_value) >= 1e-3) {
-        continue;
-      }
-      std::vector<int> kept;
-      for (int column = 0; column < basis.cols(); ++column) {
-        if (basis(null, column) == 0.0) kept.push_back(column);
-      }
-      if (kept.size() == static_cast<size_t>(basis.cols())) continue;
-      Eigen::MatrixXd reduced(basis.rows(), static_cast<int>(kept.size()));
-      for (size_t column = 0; column < kept.size(); ++column) {
-        reduced.col(static_cast<int>(column)) = basis.col(kept[column]);
-      }
-      held[c].basis = reduced;
-      held_names.push_back("camera " + rig.cameras[c].name + ": " +
-                           info.param_names[static_cast<size_t>(null)] + " ended at " +
-                           format_number(cameras[c].params[null]) + ": " + info.first_order_null_note);
-    }
-    if (!held_names.empty()) {
-      int held_size = 0;
-      for (CameraState& camera : held) {
-        camera.offset = held_size;
-        held_size += static_cast<int>(camera.basis.cols());
-      }
-      for (size_t c = 1; c < num_cameras; ++c) {
-        held[c].pose_offset = held_size;
-        held_size += 6;
-      }
-      RigSystem held_system =
-          rig_system(held, frame_observations, T_ref_board, rig, held_size, threads, false, true);
-      int held_weakest = -1;
-      if (held_system.ok && invert(held_system.S, &inverse, &held_weakest)) {
-        inverted = true;
-        system = std::move(held_system);
-        result.num_free_parameters = held_size + 6 * used_frames;  // J's rank (calibrate())
-        for (size_t c = 0; c < num_cameras; ++c) {
-          cameras[c].basis = held[c].basis;
-          cameras[c].offset = held[c].offset;
-          cameras[c].pose_offset = held[c].pose_offset;
-        }
-        for (const std::string& name : held_names) {
-          result.warnings.push_back(name + ", so the data do not determine it to first order "
-                                    "(the projection is determined: the same minimum); its "
-                                    "standard deviation is reported as 0 and the others' are "
-                                    "those with it held");
-        }
-      }
-    }
-  }
-  if (!inverted) {
+  const detail::JointSystem full_system = detail::joint_system(problem, threads, false, true);
+  const detail::JointCovariance cov = detail::joint_covariance(problem, full_system, threads, true);
+  result.num_free_parameters = cov.layout.size + 6 * used_frames;  // J's rank (calibrate())
+  if (!cov.ok) {
     std::string what = "the data do not determine the rig";
-    for (size_t c = 0; c < num_cameras && weakest >= 0; ++c) {
-      const int k = static_cast<int>(cameras[c].basis.cols());
-      if (weakest >= cameras[c].offset && weakest < cameras[c].offset + k) {
-        what += " (camera " + rig.cameras[c].name + "'s parameters are least determined)";
-      } else if (cameras[c].pose_offset >= 0 && weakest >= cameras[c].pose_offset &&
-                 weakest < cameras[c].pose_offset + 6) {
-        what += " (the pose of camera " + rig.cameras[c].name + " is least determined)";
+    if (cov.weakest.size() > 0) {
+      int weakest = -1;
+      cov.weakest.cwiseAbs().maxCoeff(&weakest);
+      for (size_t c = 0; c < num_cameras; ++c) {
+        const int k = static_cast<int>(cov.bases[c].cols());
+        const int offset = cov.layout.offset[c], pose_offset = cov.layout.pose_offset[c];
+        if (weakest >= offset && weakest < offset + k) {
+          what += " (camera " + rig.cameras[c].name + "'s parameters are least determined)";
+        } else if (pose_offset >= 0 && weakest >= pose_offset && weakest < pose_offset + 6) {
+          what += " (the pose of camera " + rig.cameras[c].name + " is least determined)";
+        }
       }
     }
     return fail(std::move(result), Status::kDegenerateViews,
                 what + ": show the board to the cameras together from more directions", start);
   }
+  for (size_t c = 0; c < num_cameras; ++c) {
+    const int null = cov.held[c];
+    if (null < 0) continue;
+    const ModelInfo& info = model_info(cameras[c].model);
+    result.warnings.push_back("camera " + rig.cameras[c].name + ": " +
+                              info.param_names[static_cast<size_t>(null)] + " ended at " +
+                              format_number(cameras[c].params[null]) + ": " +
+                              info.first_order_null_note +
+                              ", so the data do not determine it to first order (the "
+                              "projection is determined: the same minimum); its standard "
+                              "deviation is reported as 0 and the others' are those with it "
+                              "held");
+  }
+  const detail::JointSystem& system = cov.held_system ? *cov.held_system : full_system;
+  const Eigen::MatrixXd& inverse = cov.inverse;
   const int dof = 2 * result.num_points - result.num_free_parameters;
   if (dof <= 0) {
     result.warnings.push_back("no redundancy (2 x points <= free parameters): standard "
@@ -1267,13 +737,13 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   // for equal noise), dof_c = 2 N_c - tr(H^-1 H_c) its share
   // of the degrees of freedom (the leverage of its residuals; the shares add up to 2N - p,
   // and with equal sigmas this is the pooled SSR / (2N - p)). With the frames eliminated,
-  // tr(H^-1 H_c) = tr(S^-1 R_c) + sum_f tr(H_ff^-1 H_c,ff) (rig_system). The fit is
+  // tr(H^-1 H_c) = tr(S^-1 R_c) + sum_f tr(H_ff^-1 H_c,ff) (detail::joint_system). The fit is
   // unweighted least squares, as cv::stereoCalibrate's, so its covariance under per-camera
   // noise is the sandwich S^-1 (sum_c sigma_c^2 R_c) S^-1 (= sigma^2 S^-1 for equal sigmas).
   // A camera with no redundancy of its own (dof_c <= 0) falls back to the pooled sigma.
   const double sigma2 = dof > 0 ? ssr / dof : 0.0;
-  // The system's size: `size`, or less with a coefficient held above.
-  const int covariance_size = static_cast<int>(system.S.rows());
+  // The system's size (less with a coefficient held above).
+  const int covariance_size = cov.layout.size;
   std::vector<double> camera_sigma2(num_cameras, sigma2);
   if (dof > 0) {
     bool own = true;
@@ -1309,20 +779,19 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
   for (size_t c = 0; c < num_cameras; ++c) {
     CalibrationResult& calibration = result.cameras[c].calibration;
     const int n = calibration.camera.num_params();
-    const int k = static_cast<int>(cameras[c].basis.cols());
+    const Eigen::MatrixXd& basis = cov.bases[c];
+    const int k = static_cast<int>(basis.cols());
+    const int offset = cov.layout.offset[c], pose_offset = cov.layout.pose_offset[c];
     calibration.covariance.setZero(n, n);
     if (k > 0) {
-      calibration.covariance = cameras[c].basis *
-                               covariance.block(cameras[c].offset, cameras[c].offset, k, k) *
-                               cameras[c].basis.transpose();
+      calibration.covariance = basis * covariance.block(offset, offset, k, k) * basis.transpose();
     }
     calibration.std_dev = calibration.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     calibration.num_free_parameters = result.num_free_parameters;
     calibration.pixel_noise_px = std::sqrt(camera_sigma2[c]);
-    if (cameras[c].pose_offset < 0) continue;
+    if (pose_offset < 0) continue;
     // [rho; phi] (left perturbation) to [phi; dt]: dt = rho - [t]_x phi.
-    const Eigen::Matrix<double, 6, 6> C_tangent =
-        covariance.block<6, 6>(cameras[c].pose_offset, cameras[c].pose_offset);
+    const Eigen::Matrix<double, 6, 6> C_tangent = covariance.block<6, 6>(pose_offset, pose_offset);
     Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
     J.block<3, 3>(0, 3).setIdentity();
     J.block<3, 3>(3, 0).setIdentity();

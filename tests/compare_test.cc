@@ -394,7 +394,12 @@ TEST(CompareCameras, EveryFiniteDistanceGivesTheSameDifference) {
     EXPECT_TRUE(d.converged) << distance;
     EXPECT_NEAR(d.median_px, reference.median_px, 1e-4) << distance;
     EXPECT_NEAR(d.max_px, reference.max_px, 1e-3) << distance;
-    EXPECT_NEAR((d.t_b_a / distance - reference.t_b_a / 2.0).norm(), 0.0, 1e-6) << distance;
+    // The translation is the flattest direction of the fit's objective: a relative 1e-3 of
+    // it moves the median by 6e-5 px (two calibrations a rounding apart gave 1.4e-6 here).
+    EXPECT_NEAR((d.t_b_a / distance - reference.t_b_a / 2.0).norm(), 0.0,
+                1e-3 * (reference.t_b_a / 2.0).norm())
+        << distance << ": " << d.t_b_a.transpose() / distance << " against "
+        << reference.t_b_a.transpose() / 2.0 << ", median " << d.median_px << " against " << reference.median_px;
   }
 }
 

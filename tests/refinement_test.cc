@@ -98,7 +98,7 @@ TEST(RefinementTest, ManyViewsStartFromASampleAndRecoverTheTruthExactly) {
 }
 
 // The Newton decrement of the full system at the result, b^T S^-1 b of the reduced system
-// plus each pose's g_p^T H_pp^-1 g_p: the decrease of the sum of squares a Gauss-Newton
+// plus each pose's g_f^T H_ff^-1 g_f: the decrease of the sum of squares a Gauss-Newton
 // step predicts. The loose solve leaves 1e-14 to 1e-11 of the sum (from the sample's
 // start), the tight one below 1e-19; the result must be below 1e-16. And the same minimum
 // as without the sample.
@@ -128,11 +128,14 @@ TEST(RefinementTest, ManyNoisyViewsEndAtTheMinimumOfAllOfThem) {
     Eigen::MatrixXd basis = Eigen::MatrixXd::Zero(n, static_cast<int>(free.size()));
     for (size_t j = 0; j < free.size(); ++j) basis(free[j], static_cast<int>(j)) = 1.0;
     const detail::ModelParams camera{c.model, result.camera.params()};
-    const detail::ReducedSystem system = detail::reduced_system(camera, usable, s.views, basis, 1);
+    const detail::JointSystem system =
+        detail::joint_system(detail::single_camera_problem(camera, basis, s.views, usable), 1);
     ASSERT_TRUE(system.ok);
     EXPECT_NEAR(system.ssr / result.num_points, result.rms_px * result.rms_px, 1e-12);
     double decrement = system.b.dot(system.S.ldlt().solve(system.b));
-    for (size_t v = 0; v < usable.size(); ++v) decrement += system.g_p[v].dot(system.H_pp[v].solve(system.g_p[v]));
+    for (const detail::JointFrameBlocks& frame : system.frames) {
+      decrement += frame.g_f.dot(frame.H_ff.solve(frame.g_f));
+    }
     EXPECT_LT(decrement, 1e-16 * system.ssr) << "the result is not the minimum over all views";
     expect_same_minimum(result, calibrate_without_sample(s.views, options_for(c.model)));
   }

@@ -11,6 +11,7 @@
 
 #include "camcalib/models/models.h"
 #include "pipeline/covariance.h"
+#include "pipeline/joint.h"
 #include "pipeline/views.h"
 
 namespace camcalib::detail {
@@ -413,10 +414,11 @@ std::string linearity_warning(const std::vector<View>& views, const CalibrationR
   Eigen::MatrixXd moving(n, static_cast<int>(columns.size()));
   for (size_t c = 0; c < columns.size(); ++c) moving.col(static_cast<int>(c)) = basis.col(columns[c]);
   const ModelParams at{camera.model(), camera.params()};
-  const ReducedSystem system = reduced_system(at, sample, views, moving, 1);
+  const JointProblem problem_at = single_camera_problem(at, moving, views, sample);
+  const JointSystem system = joint_system(problem_at, 1, true);
   if (!system.ok) return {};
   // The quadratic model on these views: ssr(+-t) = ssr0 +- t l + t^2 q, the poses following
-  // the camera linearly (dp = -H_pp^-1 H_pc dc, as in the Schur complement).
+  // the camera linearly (dp = -H_ff^-1 H_fx dc, as in the Schur complement).
   const Eigen::VectorXd step_free = moving.transpose() * step;
   const double q = step_free.dot(system.S * step_free);
   const double l = 2.0 * step_free.dot(system.b);
@@ -435,12 +437,10 @@ std::string linearity_warning(const std::vector<View>& views, const CalibrationR
     });
     ratio[side] = std::numeric_limits<double>::infinity();
     if (!valid) continue;
-    std::vector<UsableView> moved_sample = sample;
-    for (size_t i = 0; i < sample.size(); ++i) {
-      const Vector6d dp = -system.H_pp[i].solve(system.H_pc[i] * (t * step));
-      moved_sample[i].T_cam_board = SE3::exp(dp) * sample[i].T_cam_board;
-    }
-    const ReducedSystem at_moved = reduced_system(moved, moved_sample, views, moving, 1);
+    JointProblem moved_problem = problem_at;
+    joint_step(system, Eigen::VectorXd(t * step_free), false, &moved_problem);
+    moved_problem.cameras[0].camera = moved;
+    const JointSystem at_moved = joint_system(moved_problem, 1, false);
     if (!at_moved.ok) continue;
     const Eigen::VectorXd g = at_moved.b - system.b;
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(at_moved.S);

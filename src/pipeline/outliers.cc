@@ -9,7 +9,6 @@
 
 #include "camcalib/models/models.h"
 #include "pipeline/initialise.h"
-#include "pipeline/problem.h"
 
 namespace camcalib::detail {
 
@@ -22,27 +21,88 @@ std::string format_px(double value) {
   return out.str();
 }
 
-// Huber weights for iteratively reweighted least squares: 1 inside `width` px,
-// width / |r| outside (Huber 1964); sqrt of them scales each point's residual.
-void set_huber_weights(const ModelParams& camera, const std::vector<UsableView>& usable,
-                       const std::vector<View>& views, double width, Refinement* refinement) {
+void record(const ceres::Solver::Summary& summary, RefinementOutcome* outcome) {
+  outcome->iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
+  outcome->converged = summary.termination_type == ceres::CONVERGENCE;
+  outcome->solver_message = summary.message;
+}
+
+// Each camera's robust sigma (views.h: robust_sigma_of_norms) over its inliers, at least
+// kMinRobustSigmaPx.
+std::vector<double> camera_sigmas(const JointProblem& problem) {
+  std::vector<std::vector<double>> norms(problem.cameras.size());
   std::vector<Eigen::Vector2d> residuals;
-  for (size_t v = 0; v < usable.size(); ++v) {
-    view_ssr(camera, usable[v], views[usable[v].index], &residuals);
-    std::vector<double>& w = refinement->sqrt_weights(v);
-    for (size_t i = 0; i < residuals.size(); ++i) {
-      const double norm = residuals[i].norm();
-      w[i] = std::isfinite(norm) && norm > width ? std::sqrt(width / norm) : 1.0;
+  for (const JointFrame& frame : problem.frames) {
+    for (const JointObservation& o : frame.observations) {
+      observation_ssr(problem, frame, o, &residuals);
+      for (size_t i = 0; i < residuals.size(); ++i) {
+        if (o.inlier[i]) norms[static_cast<size_t>(o.camera)].push_back(residuals[i].norm());
+      }
+    }
+  }
+  std::vector<double> sigma(problem.cameras.size());
+  for (size_t c = 0; c < sigma.size(); ++c) {
+    sigma[c] = std::max(robust_sigma_of_norms(&norms[c]), kMinRobustSigmaPx);
+  }
+  return sigma;
+}
+
+// Inlier points whose residual norm exceeds their camera's threshold (or is not finite).
+int count_above(const JointProblem& problem, const std::vector<double>& threshold) {
+  int n = 0;
+  std::vector<Eigen::Vector2d> residuals;
+  for (const JointFrame& frame : problem.frames) {
+    for (const JointObservation& o : frame.observations) {
+      observation_ssr(problem, frame, o, &residuals);
+      for (size_t i = 0; i < residuals.size(); ++i) {
+        if (o.inlier[i] && !(residuals[i].norm() <= threshold[static_cast<size_t>(o.camera)])) ++n;
+      }
+    }
+  }
+  return n;
+}
+
+// Huber weights for iteratively reweighted least squares: 1 inside `width` px (per
+// camera), width / |r| outside (Huber 1964); sqrt of them scales each point's residual.
+void set_huber_weights(const JointProblem& problem, const std::vector<double>& width,
+                       JointRefinement* refinement) {
+  std::vector<Eigen::Vector2d> residuals;
+  for (size_t f = 0; f < problem.frames.size(); ++f) {
+    const JointFrame& frame = problem.frames[f];
+    for (size_t o = 0; o < frame.observations.size(); ++o) {
+      const JointObservation& observation = frame.observations[o];
+      observation_ssr(problem, frame, observation, &residuals);
+      const double h = width[static_cast<size_t>(observation.camera)];
+      std::vector<double>& w = refinement->sqrt_weights(f, o);
+      for (size_t i = 0; i < residuals.size(); ++i) {
+        const double norm = residuals[i].norm();
+        w[i] = std::isfinite(norm) && norm > h ? std::sqrt(h / norm) : 1.0;
+      }
     }
   }
 }
 
-void record(const ceres::Solver::Summary& summary, CalibrationResult* result) {
-  result->iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
-  result->converged = summary.termination_type == ceres::CONVERGENCE;
-  result->solver_message = summary.message;
+// The camera's null coefficient (-1 if none, or held).
+int free_null_coefficient(const JointCamera& camera) {
+  const int c = model_info(camera.camera.model).first_order_null_coefficient;
+  return c < 0 || c >= camera.basis.rows() || camera.basis.row(c).isZero() ? -1 : c;
 }
 
+// The basis without the columns that move coefficient `c`, and the (one) column that does.
+Eigen::MatrixXd basis_without(const Eigen::MatrixXd& basis, int c, int* column) {
+  std::vector<int> kept;
+  *column = -1;
+  for (int col = 0; col < basis.cols(); ++col) {
+    if (basis(c, col) == 0.0) {
+      kept.push_back(col);
+    } else {
+      *column = col;
+    }
+  }
+  Eigen::MatrixXd held(basis.rows(), static_cast<int>(kept.size()));
+  for (size_t col = 0; col < kept.size(); ++col) held.col(static_cast<int>(col)) = basis.col(kept[col]);
+  return held;
+}
 
 // A minimum on a coefficient's first-order null value (ds: xi = 0, models/model.h): there
 // d pixel / d coefficient is a combination of the other parameters' columns, J^T J is
@@ -51,287 +111,352 @@ void record(const ceres::Solver::Summary& summary, CalibrationResult* result) {
 // there; 119 from the true camera). The null value is a stationary point of the cost with
 // the other parameters refitted, whatever the data; where the data barely determine the
 // coefficient (ds on a narrow lens) the valley around it is flat and a solver crawls along
-// it. When the loose solve ends within kNearNull of the value, the fit with the coefficient
-// held there (a regular problem) is tried. The gradient along the coefficient is then 0 (the
-// null property), and the point is taken when its cost is not above the loose solve's and
-// it is a minimum: the cost rises to second order along the null direction v of the full
-// reduced system (the poses following it): c(t) = c0 + a t^2 + ..., a from second
-// differences at two steps (Richardson). True with the camera and poses there and
-// `*final_system` the full system at it; false with everything as it was.
+// it. When the solve ends within kNearNull of the value (in any camera), the fit with the
+// coefficient held there (a regular problem) is tried. The gradient along the coefficient
+// is then 0 (the null property), and the point is taken when its cost is not above the
+// solve's and it is a minimum: for each held coefficient, the cost rises to second order
+// along its profile, the coefficient moved by h and every other unknown re-fitted to first
+// order (the frame poses following): c(h) = c0 + a h^2 + ..., a from second differences at
+// two steps (Richardson). True with the problem there and `*final_system` the full system
+// at it; false with everything as it was.
 constexpr double kNearNull = 0.01;
 
-// Whether the data barely determine the coefficient c at the fit's point: it is within 3
-// standard deviations of `value`, or its standard deviation exceeds kUndeterminedSigma (a
-// flat valley: ds on a 65-degree lens, xi = -0.198 +- 0.066 from 40 views, where a
-// 150-degree lens gives -0.201 +- 0.003), or the standard deviation cannot be computed.
-constexpr double kUndeterminedSigma = 0.02;
-
-bool barely_determined(const ReducedSystem& system, const CovarianceResult& cov,
-                       const Eigen::MatrixXd& basis, const std::vector<UsableView>& usable,
-                       const ModelParams& camera, int c, double value) {
-  if (!system.ok || !cov.ok) return true;
-  const double dof = 2.0 * count_inliers(usable) - static_cast<double>(basis.cols()) -
-                     6.0 * static_cast<double>(usable.size());
-  if (!(dof > 0.0)) return true;
-  const double variance =
-      system.ssr / dof * (basis.row(c) * cov.covariance_tangent * basis.row(c).transpose())(0, 0);
-  const double sigma = std::sqrt(std::max(variance, 0.0));
-  return sigma > kUndeterminedSigma || std::abs(camera.params[c] - value) <= 3.0 * sigma;
-}
-
-// The camera's null coefficient (-1 if none, or held).
-int free_null_coefficient(const ModelParams& camera, const Eigen::MatrixXd& basis) {
-  const int c = model_info(camera.model).first_order_null_coefficient;
-  return c < 0 || c >= basis.rows() || basis.row(c).isZero() ? -1 : c;
-}
-
-bool settle_on_null_value(const std::vector<View>& views, const CalibrationOptions& options,
-                          const Eigen::MatrixXd& basis, std::vector<UsableView>* usable,
-                          ModelParams* camera, std::optional<ReducedSystem>* final_system,
-                          int* iterations) {
-  const ModelInfo& info = model_info(camera->model);
-  const int c = free_null_coefficient(*camera, basis);
-  if (c < 0 || std::abs(camera->params[c] - info.first_order_null_value) > kNearNull) return false;
-  std::vector<int> kept;
-  for (int col = 0; col < basis.cols(); ++col) {
-    if (basis(c, col) == 0.0) kept.push_back(col);
+bool settle_on_null_value(const CalibrationOptions& solver, JointProblem* problem,
+                          std::optional<JointSystem>* final_system, int* iterations) {
+  struct Held {
+    size_t camera;
+    int coefficient;
+    int column;
+  };
+  std::vector<Held> held;
+  JointProblem held_problem = *problem;
+  for (size_t c = 0; c < problem->cameras.size(); ++c) {
+    JointCamera& camera = held_problem.cameras[c];
+    const int coefficient = free_null_coefficient(camera);
+    if (coefficient < 0) continue;
+    const ModelInfo& info = model_info(camera.camera.model);
+    if (std::abs(camera.camera.params[coefficient] - info.first_order_null_value) > kNearNull) continue;
+    int column = -1;
+    camera.basis = basis_without(camera.basis, coefficient, &column);
+    camera.camera.params[coefficient] = info.first_order_null_value;
+    held.push_back({c, coefficient, column});
   }
-  if (kept.size() == static_cast<size_t>(basis.cols())) return false;  // held already
-  Eigen::MatrixXd held(basis.rows(), static_cast<int>(kept.size()));
-  for (size_t col = 0; col < kept.size(); ++col) held.col(static_cast<int>(col)) = basis.col(kept[col]);
-  const ModelParams start_camera = *camera;
-  const std::vector<UsableView> start_usable = *usable;
-  double start_ssr = 0.0;
-  for (const UsableView& u : *usable) start_ssr += view_ssr(*camera, u, views[u.index]);
+  if (held.empty()) return false;
+  const double start_ssr = joint_ssr(*problem, solver.num_threads);
+  const JointUnknowns start = joint_unknowns(*problem);
   const auto give_up = [&] {
-    *camera = start_camera;
-    *usable = start_usable;
+    restore_unknowns(start, problem);
     return false;
   };
-  camera->params[c] = info.first_order_null_value;
-  std::optional<ReducedSystem> held_system;
+  std::optional<JointSystem> held_system;
   int held_iterations = 0;
-  if (!gauss_newton_polish(views, held, options.num_threads, options.function_tolerance,
-                           options.parameter_tolerance, options.max_iterations, usable, camera,
-                           &held_system, &held_iterations)) {
-    return give_up();
-  }
-  ReducedSystem full = reduced_system(*camera, *usable, views, basis, options.num_threads);
+  if (!joint_gauss_newton(solver, &held_problem, &held_system, &held_iterations)) return give_up();
+  restore_unknowns(joint_unknowns(held_problem), problem);
+  JointSystem full = joint_system(*problem, solver.num_threads, true);
   // (The two sums add the same terms in different orders: a relative 1e-12 apart.)
   if (!full.ok || !(full.ssr <= start_ssr * (1.0 + 1e-12))) return give_up();
-  const JacobiScaledEigen scaled = jacobi_scaled_eigen(full.S);
-  if (scaled.eigen.info() != Eigen::Success) return give_up();
-  const CameraParams v_unit = basis * scaled.scale.cwiseProduct(scaled.eigen.eigenvectors().col(0));
-  if (!(std::abs(v_unit[c]) > 0.0)) return give_up();
-  const auto ssr_along = [&](double h) {  // h: the coefficient's change
-    const CameraParams step = (h / v_unit[c]) * v_unit;
-    ModelParams moved{camera->model, camera->params + step};
-    double ssr = 0.0;
-    for (size_t v = 0; v < usable->size(); ++v) {
-      UsableView u = (*usable)[v];
-      u.T_cam_board = SE3::exp(Vector6d(-full.H_pp[v].solve(full.H_pc[v] * step))) * u.T_cam_board;
-      ssr += view_ssr(moved, u, views[u.index]);
-    }
-    return ssr;
-  };
-  constexpr double h = 1e-3;
-  const double d1 = (ssr_along(h) + ssr_along(-h) - 2.0 * full.ssr) / (h * h);
-  const double d2 = (ssr_along(2 * h) + ssr_along(-2 * h) - 2.0 * full.ssr) / (4 * h * h);
-  const double curvature = (4.0 * d1 - d2) / 3.0;
-  if (!(curvature > 0.0)) return give_up();
+  const JointLayout layout = joint_layout(*problem);
+  std::vector<char> is_held(static_cast<size_t>(layout.size), 0);
+  for (const Held& h : held) is_held[static_cast<size_t>(layout.offset[h.camera] + h.column)] = 1;
+  std::vector<int> kept;
+  for (int i = 0; i < layout.size; ++i) {
+    if (!is_held[static_cast<size_t>(i)]) kept.push_back(i);
+  }
+  Eigen::MatrixXd S_kept(kept.size(), kept.size());
+  for (size_t a = 0; a < kept.size(); ++a) {
+    for (size_t b = 0; b < kept.size(); ++b) S_kept(a, b) = full.S(kept[a], kept[b]);
+  }
+  Eigen::MatrixXd S_kept_inverse;
+  Eigen::VectorXd weakest;
+  if (!invert_jacobi_scaled(S_kept, &S_kept_inverse, &weakest)) return give_up();
+  const JointUnknowns at = joint_unknowns(*problem);
+  for (const Held& h : held) {
+    const int j = layout.offset[h.camera] + h.column;
+    Eigen::VectorXd S_kept_j(kept.size());
+    for (size_t a = 0; a < kept.size(); ++a) S_kept_j[a] = full.S(kept[a], j);
+    const Eigen::VectorXd refit = -S_kept_inverse * S_kept_j;
+    // The profile direction, scaled so that the coefficient moves by 1.
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(layout.size);
+    v[j] = 1.0 / problem->cameras[h.camera].basis(h.coefficient, h.column);
+    for (size_t a = 0; a < kept.size(); ++a) v[kept[a]] = v[j] * refit[a];
+    const auto ssr_along = [&](double step) {
+      joint_step(full, step * v, false, problem);
+      const double ssr = joint_ssr(*problem, solver.num_threads);
+      restore_unknowns(at, problem);
+      return ssr;
+    };
+    constexpr double step = 1e-3;
+    const double d1 = (ssr_along(step) + ssr_along(-step) - 2.0 * full.ssr) / (step * step);
+    const double d2 = (ssr_along(2 * step) + ssr_along(-2 * step) - 2.0 * full.ssr) / (4 * step * step);
+    const double curvature = (4.0 * d1 - d2) / 3.0;
+    if (!(curvature > 0.0)) return give_up();
+  }
   *final_system = std::move(full);
   *iterations = held_iterations;
   return true;
 }
 
-// Above sample_start_above views (outliers.h) the loose solve starts from a fit of a spread
-// sample of kSampleViews of them: the camera then starts next to its minimum, and the
-// iterations over every view (each a pass over all the points) are those of the poses and
-// the last digits (docs/method.md, "Many views: a sample first").
+// Whether the data barely determine coefficient `coefficient` of camera `c` at the fit's
+// point: it is within 3 standard deviations of `value`, or its standard deviation exceeds
+// kUndeterminedSigma (a flat valley: ds on a 65-degree lens, xi = -0.198 +- 0.066 from 40
+// views, where a 150-degree lens gives -0.201 +- 0.003), or it cannot be computed.
+constexpr double kUndeterminedSigma = 0.02;
+
+bool barely_determined(const JointProblem& problem, const JointSystem& system,
+                       const Eigen::MatrixXd& inverse, size_t c, int coefficient, double value) {
+  const JointLayout layout = joint_layout(problem);
+  const double dof = 2.0 * joint_inliers(problem) - static_cast<double>(layout.size) -
+                     6.0 * static_cast<double>(problem.frames.size());
+  if (!(dof > 0.0)) return true;
+  const JointCamera& camera = problem.cameras[c];
+  const int k = static_cast<int>(camera.basis.cols());
+  const Eigen::RowVectorXd row = camera.basis.row(coefficient);
+  const double variance = system.ssr / dof *
+                          (row * inverse.block(layout.offset[c], layout.offset[c], k, k) *
+                           row.transpose())(0, 0);
+  const double sigma = std::sqrt(std::max(variance, 0.0));
+  return !std::isfinite(sigma) || sigma > kUndeterminedSigma ||
+         std::abs(camera.camera.params[coefficient] - value) <= 3.0 * sigma;
+}
+
+// Above sample_start_above frames (outliers.h) the loose solve starts from a fit of a
+// spread sample of kSampleViews of them: the cameras then start next to their minimum, and
+// the iterations over every frame (each a pass over all the points) are those of the poses
+// and the last digits (docs/method.md, "Many views: a sample first").
 constexpr size_t kSampleViews = 40;
 constexpr int kSampleMaxIterations = 30;
 
-// The loose fit of the camera on a spread sample of the views, then every view's pose from
-// its bearings under that camera (or its own, where that costs less under it). True with
-// `*camera` and the poses moved when the sample's fit converged within
-// kSampleMaxIterations, determines the camera (its covariance exists, the scaled system's
-// condition number is below 1e8, and a null coefficient is not barely determined near its
+// The loose fit of the cameras on a spread sample of the frames, then every frame's pose
+// from the bearings of its first view under that fit (or its own, where that costs less).
+// True with the problem moved when the sample's fit converged within
+// kSampleMaxIterations, determines the cameras (its covariance exists, the scaled system's
+// condition number is below 1e8, and no null coefficient is barely determined near its
 // null value: otherwise the cost is a flat valley, and wherever the sample's solve stopped
-// in it is no better a start than the initial camera), and the start it gives costs less
-// over every view than the initial one; false with everything as it was. `*iterations`:
-// the sample fit's; `*rms_px`: the start's RMS over every view.
-bool fit_sample_first(const std::vector<View>& views, const CalibrationOptions& options,
-                      const Eigen::MatrixXd& basis, std::vector<UsableView>* usable,
-                      ModelParams* camera, int* iterations, double* rms_px) {
-  if (usable->size() <= sample_start_above || basis.cols() == 0) return false;
-  std::vector<UsableView> sample;
-  for (size_t v : spread_sample(usable->size(), kSampleViews)) sample.push_back((*usable)[v]);
-  ModelParams fitted = *camera;
+// in it is no better a start than the initial one), and the start it gives costs less
+// over every frame than the initial one; false with everything as it was. `*iterations`:
+// the sample fit's; `*rms_px`: the start's RMS over every frame.
+bool fit_sample_first(const CalibrationOptions& solver, JointProblem* problem, int* iterations,
+                      double* rms_px) {
+  if (problem->frames.size() <= sample_start_above || joint_layout(*problem).size == 0) return false;
+  JointProblem sample;
+  sample.cameras = problem->cameras;
+  for (size_t f : spread_sample(problem->frames.size(), kSampleViews)) {
+    sample.frames.push_back(problem->frames[f]);
+  }
   {
-    CalibrationOptions sample_options = options;
-    sample_options.max_iterations = std::min(options.max_iterations, kSampleMaxIterations);
-    Refinement refinement(views, basis, sample_options, &sample, &fitted);
+    CalibrationOptions sample_options = solver;
+    sample_options.max_iterations = std::min(solver.max_iterations, kSampleMaxIterations);
+    JointRefinement refinement(sample_options, &sample);
     const ceres::Solver::Summary summary = refinement.solve(false);
     *iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
-    if (summary.termination_type != ceres::CONVERGENCE || !fitted.params.allFinite()) return false;
+    if (summary.termination_type != ceres::CONVERGENCE) return false;
+    for (const JointCamera& camera : sample.cameras) {
+      if (!camera.camera.params.allFinite()) return false;
+    }
   }
-  const ReducedSystem system = reduced_system(fitted, sample, views, basis, options.num_threads);
-  const CovarianceResult cov = invert_reduced(system, basis);
-  if (!system.ok || !cov.ok) return false;
+  const JointSystem system = joint_system(sample, solver.num_threads, false);
+  Eigen::MatrixXd inverse;
+  Eigen::VectorXd weakest;
+  if (!system.ok || !invert_jacobi_scaled(system.S, &inverse, &weakest)) return false;
   // A combination of the parameters the sample barely determines (condition number of the
   // Jacobi-scaled system above 1e8, as the warning of diagnostics.cc says it: opencv8 with
   // k1..k6 free) is a flat valley too, wherever the sample stopped in it.
   const JacobiScaledEigen scaled = jacobi_scaled_eigen(system.S);
   const Eigen::VectorXd& eigenvalues = scaled.eigen.eigenvalues();
-  if (scaled.eigen.info() != Eigen::Success || !(eigenvalues[0] >= 1e-8 * eigenvalues[eigenvalues.size() - 1])) {
+  if (scaled.eigen.info() != Eigen::Success ||
+      !(eigenvalues[0] >= 1e-8 * eigenvalues[eigenvalues.size() - 1])) {
     return false;
   }
-  const int c = free_null_coefficient(fitted, basis);
-  if (c >= 0 && barely_determined(system, cov, basis, sample, fitted, c,
-                                  model_info(fitted.model).first_order_null_value)) {
-    return false;
+  for (size_t c = 0; c < sample.cameras.size(); ++c) {
+    const int coefficient = free_null_coefficient(sample.cameras[c]);
+    if (coefficient >= 0 &&
+        barely_determined(sample, system, inverse, c, coefficient,
+                          model_info(sample.cameras[c].camera.model).first_order_null_value)) {
+      return false;
+    }
   }
-  std::vector<UsableView> posed = *usable;
-  std::vector<double> before(posed.size(), 0.0), after(posed.size(), 0.0);
-  parallel_over_views(posed.size(), options.num_threads, [&](int, size_t begin, size_t end) {
-    for (size_t v = begin; v < end; ++v) {
-      UsableView& u = posed[v];
-      before[v] = view_ssr(*camera, u, views[u.index]);
-      // The cheaper under the sample's camera of the pose from bearings and its own.
-      after[v] = view_ssr(fitted, u, views[u.index]);
-      SE3 pose;
-      if (pose_from_bearings(fitted, views[u.index], &pose)) {
-        UsableView moved = u;
-        moved.T_cam_board = pose;
-        const double cost = view_ssr(fitted, moved, views[u.index]);
-        if (cost < after[v] || !std::isfinite(after[v])) {
-          u.T_cam_board = pose;
-          after[v] = cost;
-        }
+  // Every frame's cost before and after: the fitted cameras, and the cheaper of the frame's
+  // own pose and the one from its first view's bearings.
+  JointProblem posed = *problem;
+  for (size_t c = 0; c < posed.cameras.size(); ++c) {
+    posed.cameras[c].camera = sample.cameras[c].camera;
+    posed.cameras[c].T_cam_ref = sample.cameras[c].T_cam_ref;
+  }
+  const size_t num_frames = posed.frames.size();
+  std::vector<double> before(num_frames, 0.0), after(num_frames, 0.0);
+  parallel_over_views(num_frames, solver.num_threads, [&](int, size_t begin, size_t end) {
+    for (size_t f = begin; f < end; ++f) {
+      JointFrame& frame = posed.frames[f];
+      for (const JointObservation& o : frame.observations) {
+        before[f] += observation_ssr(*problem, problem->frames[f], o);
+        after[f] += observation_ssr(posed, frame, o);
+      }
+      const JointObservation& first = frame.observations.front();
+      const JointCamera& camera = posed.cameras[static_cast<size_t>(first.camera)];
+      SE3 T_cam_board;
+      if (!pose_from_bearings(camera.camera, observed_view(posed, first), &T_cam_board)) continue;
+      JointFrame moved = frame;
+      moved.T_ref_board = camera.reference ? T_cam_board : camera.T_cam_ref.inverse() * T_cam_board;
+      double cost = 0.0;
+      for (const JointObservation& o : moved.observations) cost += observation_ssr(posed, moved, o);
+      if (cost < after[f] || !std::isfinite(after[f])) {
+        frame.T_ref_board = moved.T_ref_board;
+        after[f] = cost;
       }
     }
   });
   double cost_before = 0.0, cost_after = 0.0;
-  for (size_t v = 0; v < posed.size(); ++v) {
-    cost_before += before[v];
-    cost_after += after[v];
+  for (size_t f = 0; f < num_frames; ++f) {
+    cost_before += before[f];
+    cost_after += after[f];
   }
   if (!std::isfinite(cost_after) || !(cost_after < cost_before)) return false;
-  *camera = fitted;
-  *usable = std::move(posed);
-  *rms_px = std::sqrt(cost_after / std::max(1, count_inliers(*usable)));
+  restore_unknowns(joint_unknowns(posed), problem);
+  *rms_px = std::sqrt(cost_after / std::max(1, joint_inliers(*problem)));
   return true;
 }
 
 }  // namespace
 
-RefinementOutcome refine_with_outliers(const std::vector<View>& views,
-                                       const CalibrationOptions& options,
-                                       const Eigen::MatrixXd& basis, int needed_views,
-                                       std::vector<UsableView>* usable, ModelParams* camera,
-                                       CalibrationResult* result) {
+double joint_rms(const JointProblem& problem, int num_threads) {
+  return std::sqrt(joint_ssr(problem, num_threads) / std::max(1, joint_inliers(problem)));
+}
+
+RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, RefinementStart start,
+                                       JointProblem* problem) {
   RefinementOutcome outcome;
+  const size_t num_cameras = problem->cameras.size();
+  outcome.robust_sigma_px.assign(num_cameras, 0.0);
   int sample_iterations = 0;
   double sample_rms = 0.0;
-  if (fit_sample_first(views, options, basis, usable, camera, &sample_iterations, &sample_rms)) {
-    result->stages.push_back({"sample of " + std::to_string(kSampleViews) + " views (" +
+  if (start == RefinementStart::kInitialised &&
+      fit_sample_first(solver, problem, &sample_iterations, &sample_rms)) {
+    outcome.stages.push_back({"sample of " + std::to_string(kSampleViews) + " views (" +
                                   std::to_string(sample_iterations) + " iterations)",
                               sample_rms});
   }
-  auto refinement = std::make_unique<Refinement>(views, basis, options, usable, camera);
-  // Least squares first: on data without outliers (the common case) its result is the
-  // answer, and every further solve costs a Ceres preprocessing pass. Ceres to loose
-  // tolerances (non-monotonic steps, Refinement::solve), then Gauss-Newton to the tight
-  // ones, whose last system is the covariance's; Ceres to the tight ones where that fails
-  // (a step that does not lower the cost, or a singular system).
-  record(refinement->solve(false), result);
-  {
-    const int loose_iterations = result->iterations;
-    int polish_iterations = 0;
-    const bool polished =
-        result->converged &&
-        (settle_on_null_value(views, options, basis, usable, camera, &outcome.final_system,
-                              &polish_iterations) ||
-         gauss_newton_polish(views, basis, options.num_threads, options.function_tolerance,
-                             options.parameter_tolerance, options.max_iterations, usable, camera,
-                             &outcome.final_system, &polish_iterations));
-    if (polished) {
-      result->iterations = loose_iterations + polish_iterations;
+  auto refinement = std::make_unique<JointRefinement>(solver, problem);
+  // Gauss-Newton to the tight tolerances from a point next to the minimum, whose last
+  // system is the covariance's; at a coefficient's null value the fit with it held.
+  const auto polish = [&](int* iterations) {
+    return settle_on_null_value(solver, problem, &outcome.final_system, iterations) ||
+           joint_gauss_newton(solver, problem, &outcome.final_system, iterations);
+  };
+  if (start == RefinementStart::kNearMinimum) {
+    // The start is each camera at its own minimum: Gauss-Newton reaches the joint one in a
+    // few steps, each one pass over the frames. Ceres (damped) where it fails, from the
+    // last point whose cost did not rise.
+    int iterations = 0;
+    if (polish(&iterations)) {
+      outcome.iterations = iterations;
+      outcome.converged = true;
+      outcome.solver_message = "Gauss-Newton on the reduced system: converged in " +
+                               std::to_string(iterations) + " steps";
     } else {
       outcome.final_system.reset();
-      refinement->load_poses();
-      record(refinement->solve(true), result);
-      result->iterations += loose_iterations;
+      outcome.iterations = iterations;
+      refinement->load();
+      record(refinement->solve(true), &outcome);
+    }
+  } else {
+    // Least squares first: on data without outliers (the common case) its result is the
+    // answer, and every further solve costs a Ceres preprocessing pass. Ceres to loose
+    // tolerances (non-monotonic steps, JointRefinement::solve), then Gauss-Newton to the
+    // tight ones; Ceres to the tight ones where that fails (a step that does not lower the
+    // cost, or a singular system).
+    record(refinement->solve(false), &outcome);
+    int iterations = 0;
+    if (outcome.converged && polish(&iterations)) {
+      outcome.iterations += iterations;
+    } else {
+      outcome.final_system.reset();
+      outcome.iterations += iterations;
+      refinement->load();
+      record(refinement->solve(true), &outcome);
     }
   }
-  result->stages.push_back({"least squares", total_rms(*camera, *usable, views)});
+  outcome.stages.push_back({"least squares", joint_rms(*problem, solver.num_threads)});
   outcome.ok = true;
-  if (!options.reject_outliers) return outcome;
+  if (!solver.reject_outliers) return outcome;
 
-  double sigma = std::max(robust_sigma(*camera, *usable, views), kMinRobustSigmaPx);
-  int above = count_above(*camera, *usable, views, options.outlier_threshold * sigma);
+  std::vector<double> sigma = camera_sigmas(*problem);
+  const auto thresholds = [&](bool huber) {
+    std::vector<double> t(num_cameras);
+    for (size_t c = 0; c < num_cameras; ++c) {
+      const JointCamera& camera = problem->cameras[c];
+      t[c] = (huber ? camera.huber_threshold : camera.outlier_threshold) * sigma[c];
+    }
+    return t;
+  };
+  int above = count_above(*problem, thresholds(false));
   // Many outliers may have pulled the least-squares fit (and hidden among the inliers):
   // robust passes (IRLS with Huber weights, each scale from the previous pass) then
   // separate them. A few (Gaussian noise alone puts 3.7e-6 of the points beyond 5 sigma)
   // are simply removed below.
   constexpr double kRobustPassesAboveFraction = 1e-3;
-  const bool robust = above > kRobustPassesAboveFraction * count_inliers(*usable);
+  const bool robust = above > kRobustPassesAboveFraction * joint_inliers(*problem);
   if (robust) {
+    refinement->load();  // The polish may have moved the problem since the last solve.
     for (int pass = 0; pass < 3; ++pass) {
-      set_huber_weights(*camera, *usable, views, options.huber_threshold * sigma,
-                        refinement.get());
+      set_huber_weights(*problem, thresholds(true), refinement.get());
       refinement->solve(false);
-      sigma = std::max(robust_sigma(*camera, *usable, views), kMinRobustSigmaPx);
+      sigma = camera_sigmas(*problem);
     }
-    above = count_above(*camera, *usable, views, options.outlier_threshold * sigma);
-    result->stages.push_back({"robust passes", total_rms(*camera, *usable, views)});
+    above = count_above(*problem, thresholds(false));
+    outcome.stages.push_back({"robust passes", joint_rms(*problem, solver.num_threads)});
   }
-  result->robust_sigma_px = sigma;
+  outcome.robust_sigma_px = sigma;
   // With no point beyond the threshold after plain least squares, that fit is final.
   if (above == 0 && !robust) return outcome;
 
-  const double threshold = options.outlier_threshold * sigma;
+  const std::vector<double> threshold = thresholds(false);
   std::vector<Eigen::Vector2d> residuals;
   bool weights_are_huber = robust;
   bool settled = false;
   for (int round = 0; round < kMaxRejectionRounds + 1; ++round) {
     // Classify every point against the current fit.
     bool changed = false;
-    std::vector<char> keep(usable->size(), 1);
     int dropped = 0;
-    for (size_t v = 0; v < usable->size(); ++v) {
-      UsableView& u = (*usable)[v];
-      const View& view = views[u.index];
-      view_ssr(*camera, u, view, &residuals);
-      int outliers = 0;
-      for (size_t i = 0; i < residuals.size(); ++i) {
-        // A NaN residual (never expected) counts as an outlier, not as an inlier.
-        const char inlier = residuals[i].norm() <= threshold ? 1 : 0;
-        if (inlier != u.inlier[i]) changed = true;
-        u.inlier[i] = inlier;
-        if (!inlier) ++outliers;
-      }
-      const int inliers = static_cast<int>(residuals.size()) - outliers;
-      if (outliers > options.max_outlier_fraction * static_cast<double>(residuals.size()) ||
-          inliers < 4) {
-        ViewResult& vr = result->views[u.index];
-        vr.problem = std::to_string(outliers) + " of its " + std::to_string(residuals.size()) +
-                     " points are outliers (residual above " + format_px(threshold) +
-                     " px); dropped";
-        vr.num_outliers = outliers;
-        vr.outlier_indices.clear();
-        double all = 0.0;
-        for (size_t i = 0; i < u.inlier.size(); ++i) {
-          if (!u.inlier[i]) vr.outlier_indices.push_back(static_cast<int>(i));
-          all += residuals[i].squaredNorm();
+    for (JointFrame& frame : problem->frames) {
+      std::vector<JointObservation> kept;
+      for (JointObservation& o : frame.observations) {
+        const double t = threshold[static_cast<size_t>(o.camera)];
+        observation_ssr(*problem, frame, o, &residuals);
+        int outliers = 0;
+        for (size_t i = 0; i < residuals.size(); ++i) {
+          // A NaN residual (never expected) counts as an outlier, not as an inlier.
+          const char inlier = residuals[i].norm() <= t ? 1 : 0;
+          if (inlier != o.inlier[i]) changed = true;
+          o.inlier[i] = inlier;
+          if (!inlier) ++outliers;
         }
-        vr.rms_all_px = std::isfinite(all) ? std::sqrt(all / std::max<size_t>(1, residuals.size())) : 0.0;
-        vr.residuals = residuals;
-        vr.T_cam_board = u.T_cam_board;
-        result->warnings.push_back(view_label(view, u.index) + " dropped: " + vr.problem);
-        keep[v] = 0;
-        ++dropped;
+        const int inliers = static_cast<int>(residuals.size()) - outliers;
+        const JointCamera& camera = problem->cameras[static_cast<size_t>(o.camera)];
+        if (outliers > camera.max_outlier_fraction * static_cast<double>(residuals.size()) ||
+            inliers < 4) {
+          DroppedView d;
+          d.camera = o.camera;
+          d.view = o.view;
+          d.frame_id = frame.id;
+          d.problem = std::to_string(outliers) + " of its " + std::to_string(residuals.size()) +
+                      " points are outliers (residual above " + format_px(t) + " px); dropped";
+          d.num_outliers = outliers;
+          double all = 0.0;
+          for (size_t i = 0; i < o.inlier.size(); ++i) {
+            if (!o.inlier[i]) d.outlier_indices.push_back(static_cast<int>(i));
+            all += residuals[i].squaredNorm();
+          }
+          d.rms_all_px = std::isfinite(all) ? std::sqrt(all / std::max<size_t>(1, residuals.size())) : 0.0;
+          d.residuals = residuals;
+          d.T_cam_board = observation_pose(*problem, frame, o);
+          outcome.warnings.push_back(observation_label(*problem, frame, o) + " dropped: " + d.problem);
+          outcome.dropped.push_back(std::move(d));
+          ++dropped;
+        } else {
+          kept.push_back(std::move(o));
+        }
       }
+      frame.observations = std::move(kept);
     }
     if (!changed && !weights_are_huber && dropped == 0) {  // A fixed point.
       settled = true;
@@ -340,54 +465,53 @@ RefinementOutcome refine_with_outliers(const std::vector<View>& views,
     // The last round only classifies (against the last fit): the flags then describe it.
     if (round == kMaxRejectionRounds) break;
     if (dropped > 0) {
-      std::vector<UsableView> kept;
-      for (size_t v = 0; v < usable->size(); ++v) {
-        if (keep[v]) kept.push_back(std::move((*usable)[v]));
-      }
-      *usable = std::move(kept);
-      if (static_cast<int>(usable->size()) < needed_views) {
+      problem->frames.erase(std::remove_if(problem->frames.begin(), problem->frames.end(),
+                                           [](const JointFrame& f) { return f.observations.empty(); }),
+                            problem->frames.end());
+      for (size_t c = 0; c < num_cameras; ++c) {
+        const JointCamera& camera = problem->cameras[c];
+        const int remaining = joint_views(*problem, static_cast<int>(c));
+        if (remaining >= camera.needed_views) continue;
         outcome.ok = false;
         outcome.status = Status::kTooFewViews;
-        outcome.problem = std::to_string(usable->size()) +
+        outcome.problem = (camera.name.empty() ? std::string() : "camera " + camera.name + ": ") +
+                          std::to_string(remaining) +
                           " views remain after dropping views whose points are mostly "
-                          "outliers; this model needs at least " + std::to_string(needed_views) +
+                          "outliers; this model needs at least " +
+                          std::to_string(camera.needed_views) +
                           ". Check the corner files, or turn outlier rejection off.";
         return outcome;
       }
-      // The problem's blocks follow the list of views: build it anew.
-      refinement = std::make_unique<Refinement>(views, basis, options, usable, camera);
+      // The problem's blocks follow the frames and views: build it anew.
+      refinement = std::make_unique<JointRefinement>(solver, problem);
     }
     // The plain least-squares fit on the inliers. After a converged fit that lost only a
     // few points, Gauss-Newton reaches it in a step or two; otherwise Ceres, warm.
-    int polish_iterations = 0;
-    const bool polished =
-        !weights_are_huber && result->converged && dropped == 0 &&
-        (settle_on_null_value(views, options, basis, usable, camera, &outcome.final_system,
-                              &polish_iterations) ||
-         gauss_newton_polish(views, basis, options.num_threads, options.function_tolerance,
-                             options.parameter_tolerance, options.max_iterations, usable, camera,
-                             &outcome.final_system, &polish_iterations));
+    int iterations = 0;
+    const bool polished = !weights_are_huber && outcome.converged && dropped == 0 && polish(&iterations);
+    outcome.iterations += iterations;
     if (polished) {
-      result->iterations += polish_iterations;
-      result->converged = true;
+      outcome.converged = true;
     } else {
       outcome.final_system.reset();
-      refinement->load_poses();
-      for (size_t v = 0; v < usable->size(); ++v) {
-        std::vector<double>& w = refinement->sqrt_weights(v);
-        for (size_t i = 0; i < w.size(); ++i) w[i] = (*usable)[v].inlier[i] ? 1.0 : 0.0;
-      }
-      record(refinement->solve(true), result);
+      refinement->load();
+      refinement->weights_from_inliers();
+      record(refinement->solve(true), &outcome);
     }
     weights_are_huber = false;
-    result->stages.push_back({polished ? "inliers (Gauss-Newton polish)" : "inliers (refinement)",
-                              total_rms(*camera, *usable, views)});
+    outcome.stages.push_back({polished ? "inliers (Gauss-Newton polish)" : "inliers (refinement)",
+                              joint_rms(*problem, solver.num_threads)});
   }
   if (!settled) {
-    result->warnings.push_back(
+    std::string limits;
+    for (size_t c = 0; c < num_cameras; ++c) {
+      limits += (c == 0 ? "" : ", ") + format_px(threshold[c]) + " px" +
+                (problem->cameras[c].name.empty() ? "" : " (camera " + problem->cameras[c].name + ")");
+    }
+    outcome.warnings.push_back(
         "outlier rejection did not settle in " + std::to_string(kMaxRejectionRounds) +
-        " rounds (points near the threshold of " + format_px(threshold) +
-        " px move in and out); the flags describe the last fit, whose inlier set differs from "
+        " rounds (points near the threshold of " + limits +
+        " move in and out); the flags describe the last fit, whose inlier set differs from "
         "the one it was fitted to");
   }
   return outcome;

@@ -28,32 +28,15 @@ double view_ssr(const ModelParams& camera, const UsableView& usable, const View&
   return ssr;
 }
 
-int count_inliers(const std::vector<UsableView>& usable) {
-  int n = 0;
-  for (const auto& u : usable) {
-    n += static_cast<int>(std::count(u.inlier.begin(), u.inlier.end(), 1));
-  }
-  return n;
-}
-
 double total_rms(const ModelParams& camera, const std::vector<UsableView>& usable,
                  const std::vector<View>& views) {
   double ssr = 0.0;
-  for (const auto& u : usable) ssr += view_ssr(camera, u, views[u.index]);
-  return std::sqrt(ssr / std::max(1, count_inliers(usable)));
-}
-
-double robust_sigma(const ModelParams& camera, const std::vector<UsableView>& usable,
-                    const std::vector<View>& views) {
-  std::vector<double> norms;
-  std::vector<Eigen::Vector2d> residuals;
+  int inliers = 0;
   for (const auto& u : usable) {
-    view_ssr(camera, u, views[u.index], &residuals);
-    for (size_t i = 0; i < residuals.size(); ++i) {
-      if (u.inlier[i]) norms.push_back(residuals[i].norm());
-    }
+    ssr += view_ssr(camera, u, views[u.index]);
+    inliers += static_cast<int>(std::count(u.inlier.begin(), u.inlier.end(), 1));
   }
-  return robust_sigma_of_norms(&norms);
+  return std::sqrt(ssr / std::max(1, inliers));
 }
 
 double robust_sigma_of_norms(std::vector<double>* norms) {
@@ -61,19 +44,6 @@ double robust_sigma_of_norms(std::vector<double>* norms) {
   auto middle = norms->begin() + static_cast<std::ptrdiff_t>(norms->size() / 2);
   std::nth_element(norms->begin(), middle, norms->end());
   return *middle / std::sqrt(2.0 * std::log(2.0));
-}
-
-int count_above(const ModelParams& camera, const std::vector<UsableView>& usable,
-                const std::vector<View>& views, double threshold) {
-  int n = 0;
-  std::vector<Eigen::Vector2d> residuals;
-  for (const auto& u : usable) {
-    view_ssr(camera, u, views[u.index], &residuals);
-    for (size_t i = 0; i < residuals.size(); ++i) {
-      if (u.inlier[i] && !(residuals[i].norm() <= threshold)) ++n;
-    }
-  }
-  return n;
 }
 
 std::vector<size_t> spread_sample(size_t n, size_t count) {

@@ -36,21 +36,13 @@ struct ModelParams {
 /// observed-minus-projected residual.
 double view_ssr(const ModelParams& camera, const UsableView& usable, const View& view,
                 std::vector<Eigen::Vector2d>* residuals = nullptr);
-int count_inliers(const std::vector<UsableView>& usable);
 /// RMS per point over the inliers of every usable view.
 double total_rms(const ModelParams& camera, const std::vector<UsableView>& usable,
                  const std::vector<View>& views);
-/// Robust per-axis noise from the median residual norm of the inliers: for isotropic
-/// Gaussian noise |r| is Rayleigh-distributed with median sigma sqrt(2 ln 2).
-double robust_sigma(const ModelParams& camera, const std::vector<UsableView>& usable,
-                    const std::vector<View>& views);
-/// The same from residual norms already computed (reorders `*norms`; 0 for none): one
-/// camera's and each camera of a rig's.
+/// Robust per-axis noise from the median residual norm of the inliers (reorders `*norms`;
+/// 0 for none): for isotropic Gaussian noise |r| is Rayleigh-distributed with median
+/// sigma sqrt(2 ln 2).
 double robust_sigma_of_norms(std::vector<double>* norms);
-/// Inlier points whose residual norm exceeds `threshold` px (or is not finite).
-int count_above(const ModelParams& camera, const std::vector<UsableView>& usable,
-                const std::vector<View>& views, double threshold);
-
 /// "view NAME" or "view 3".
 std::string view_label(const View& view, size_t index);
 
