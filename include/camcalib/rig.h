@@ -23,13 +23,15 @@
 // from the other end (the board turned 180 degrees about its centre, when the board points
 // map onto themselves under that turn: a chessboard with both inner-corner counts even or
 // both odd) and renumbered if that agrees, else its view of the frame is dropped, each
-// with a warning naming camera and frame; then the joint solve
-// with outliers rejected per camera (a view mostly outliers, beyond its camera's
-// max_outlier_fraction, dropped as calibrate() drops one), the frame poses eliminated (Schur complement) so that
-// every step is linear in the number of frames: Gauss-Newton on that reduced system, Ceres'
-// Levenberg-Marquardt where a step fails. The covariance takes each camera's residuals
-// with that camera's own pixel noise. A camera whose joint RMS is more than
-// twice and 0.5 px above its solo RMS gets a warning. A rig of one camera is calibrate().
+// with a warning naming camera and frame; then the joint solve, the same code as
+// calibrate()'s refinement (a single camera is a rig of one: docs/method.md, "Rigs"), with
+// outliers rejected per camera (each its own robust sigma; a view mostly outliers, beyond
+// its camera's max_outlier_fraction, dropped), the frame poses eliminated (Schur
+// complement) so that every step is linear in the number of frames: Gauss-Newton on that
+// reduced system, Ceres' Levenberg-Marquardt where a step fails. The covariance takes each
+// camera's residuals with that camera's own pixel noise. A camera whose joint RMS is more
+// than twice and 0.5 px above its solo RMS gets a warning. A rig of one camera is
+// calibrate().
 #pragma once
 
 #include <string>
