@@ -48,11 +48,9 @@ std::string observation_label(const JointProblem& problem, const JointFrame& fra
 
 double observation_ssr(const JointProblem& problem, const JointFrame& frame,
                        const JointObservation& o, std::vector<Eigen::Vector2d>* residuals) {
-  UsableView u;
-  u.T_cam_board = observation_pose(problem, frame, o);
-  u.inlier = o.inlier;
-  return view_ssr(problem.cameras[static_cast<size_t>(o.camera)].camera, u,
-                  observed_view(problem, o), residuals);
+  return view_ssr(problem.cameras[static_cast<size_t>(o.camera)].camera,
+                  observation_pose(problem, frame, o), o.inlier, observed_view(problem, o),
+                  residuals);
 }
 
 double joint_ssr(const JointProblem& problem, int num_threads) {

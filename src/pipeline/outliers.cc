@@ -129,19 +129,21 @@ bool settle_on_null_value(const CalibrationOptions& solver, JointProblem* proble
     int column;
   };
   std::vector<Held> held;
-  JointProblem held_problem = *problem;
   for (size_t c = 0; c < problem->cameras.size(); ++c) {
-    JointCamera& camera = held_problem.cameras[c];
+    const JointCamera& camera = problem->cameras[c];
     const int coefficient = free_null_coefficient(camera);
     if (coefficient < 0) continue;
     const ModelInfo& info = model_info(camera.camera.model);
     if (std::abs(camera.camera.params[coefficient] - info.first_order_null_value) > kNearNull) continue;
-    int column = -1;
-    camera.basis = basis_without(camera.basis, coefficient, &column);
-    camera.camera.params[coefficient] = info.first_order_null_value;
-    held.push_back({c, coefficient, column});
+    held.push_back({c, coefficient, -1});
   }
   if (held.empty()) return false;
+  JointProblem held_problem = *problem;
+  for (Held& h : held) {
+    JointCamera& camera = held_problem.cameras[h.camera];
+    camera.basis = basis_without(camera.basis, h.coefficient, &h.column);
+    camera.camera.params[h.coefficient] = model_info(camera.camera.model).first_order_null_value;
+  }
   const double start_ssr = joint_ssr(*problem, solver.num_threads);
   const JointUnknowns start = joint_unknowns(*problem);
   const auto give_up = [&] {

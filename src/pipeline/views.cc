@@ -9,13 +9,18 @@ namespace camcalib::detail {
 
 double view_ssr(const ModelParams& camera, const UsableView& usable, const View& view,
                 std::vector<Eigen::Vector2d>* residuals) {
+  return view_ssr(camera, usable.T_cam_board, usable.inlier, view, residuals);
+}
+
+double view_ssr(const ModelParams& camera, const SE3& T_cam_board, const std::vector<char>& inlier,
+                const View& view, std::vector<Eigen::Vector2d>* residuals) {
   double ssr = 0.0;
   if (residuals) residuals->resize(view.board_points.size());
   for (size_t i = 0; i < view.board_points.size(); ++i) {
     const Eigen::Vector2d& b = view.board_points[i];
     Eigen::Vector2d pixel;
     if (!project_with_model(camera.model, camera.params.data(),
-                            usable.T_cam_board * Eigen::Vector3d(b.x(), b.y(), 0.0), &pixel)) {
+                            T_cam_board * Eigen::Vector3d(b.x(), b.y(), 0.0), &pixel)) {
       // Outside the valid region: this point's residual is infinite, the others stand.
       if (residuals) (*residuals)[i].setConstant(std::numeric_limits<double>::infinity());
       ssr = std::numeric_limits<double>::infinity();
@@ -23,7 +28,7 @@ double view_ssr(const ModelParams& camera, const UsableView& usable, const View&
     }
     const Eigen::Vector2d r = view.image_points[i] - pixel;
     if (residuals) (*residuals)[i] = r;
-    if (usable.inlier[i]) ssr += r.squaredNorm();
+    if (inlier[i]) ssr += r.squaredNorm();
   }
   return ssr;
 }

@@ -36,6 +36,9 @@ struct ModelParams {
 /// observed-minus-projected residual.
 double view_ssr(const ModelParams& camera, const UsableView& usable, const View& view,
                 std::vector<Eigen::Vector2d>* residuals = nullptr);
+/// The same for a view at pose `T_cam_board` with the inlier flags `inlier`.
+double view_ssr(const ModelParams& camera, const SE3& T_cam_board, const std::vector<char>& inlier,
+                const View& view, std::vector<Eigen::Vector2d>* residuals = nullptr);
 /// RMS per point over the inliers of every usable view.
 double total_rms(const ModelParams& camera, const std::vector<UsableView>& usable,
                  const std::vector<View>& views);
