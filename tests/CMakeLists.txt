@@ -33,6 +33,7 @@ camcalib_add_test(statistics_test SOURCES statistics_test.cc)
 camcalib_add_test(rig_test SOURCES rig_test.cc)
 target_include_directories(rig_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 camcalib_add_test(outliers_test SOURCES outliers_test.cc)
+target_include_directories(outliers_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 camcalib_add_test(refinement_test SOURCES refinement_test.cc)
 # The joint problem of one camera and of a rig (src/pipeline/joint.h).
 camcalib_add_test(joint_test SOURCES joint_test.cc)

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "camcalib/calibrate.h"
+#include "pipeline/outliers.h"
 #include "support/synthetic.h"
 
 namespace camcalib {
@@ -212,6 +213,31 @@ TEST(OutliersTest, AViewThatIsMostlyOutliersIsDroppedWithAWarning) {
   // The rest is still calibrated well.
   const CameraParams& truth = c.scene.camera.params();
   EXPECT_NEAR(result.camera.params()[kFx], truth[kFx], 5 * result.std_dev[kFx]);
+}
+
+// The last round of rejection only classifies: a view found mostly outliers there stays
+// (flagged, not dropped), with the warning that the rounds did not settle. Reached here by
+// allowing no rounds at all (outliers.h: max_rejection_rounds).
+TEST(OutliersTest, TheLastRoundDropsNoView) {
+  Contaminated c = contaminate(5, 0.03);
+  View& bad = c.views[7];
+  for (size_t i = 0; i < bad.image_points.size(); ++i) {
+    if (i % 5 != 0) bad.image_points[i] += Eigen::Vector2d(25.0, -10.0 * static_cast<double>(i % 3));
+  }
+  const int saved = detail::max_rejection_rounds;
+  detail::max_rejection_rounds = 0;
+  const CalibrationResult result = calibrate_1(c.views);
+  detail::max_rejection_rounds = saved;
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_TRUE(result.views[7].used);
+  EXPECT_GT(result.views[7].num_outliers, static_cast<int>(bad.image_points.size()) / 2);
+  bool unsettled = false;
+  for (const auto& w : result.warnings) unsettled |= w.find("did not settle") != std::string::npos;
+  EXPECT_TRUE(unsettled);
+  // With the rounds, the view is dropped.
+  const CalibrationResult rounds = calibrate_1(c.views);
+  ASSERT_TRUE(rounds.ok()) << rounds.message;
+  EXPECT_FALSE(rounds.views[7].used);
 }
 
 }  // namespace

@@ -393,8 +393,10 @@ TEST(RigTest, DoubleSphereAtXiZeroHoldsXiForTheCovariance) {
   }
   EXPECT_TRUE(warned);
   EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 1e-6);
-  // S is singular at xi = 0: Gauss-Newton gives up and Ceres' damped steps (the rig's
-  // composed cost) reach the minimum.
+  // S is singular at xi = 0. Without noise the fit with xi held (outliers.cc, the settle)
+  // cannot show the cost rising (its second differences are at rounding level) and is
+  // refused; Gauss-Newton gives up on the singular S and Ceres' damped steps reach the
+  // minimum. (With noise, the settle takes it.)
   EXPECT_EQ(ds.solver_message.find("Gauss-Newton"), std::string::npos) << ds.solver_message;
 }
 
@@ -402,29 +404,39 @@ TEST(RigTest, DoubleSphereAtXiZeroHoldsXiForTheCovariance) {
 // rig does not (the frame's pose is the other camera's): mostly outliers in the joint
 // solve, dropped as calibrate() drops one, with a warning naming camera and frame.
 TEST(RigTest, ViewMostlyOutliersInTheJointSolveIsDropped) {
-  SyntheticRigOptions so;
-  so.num_frames = 24;
-  so.noise_px = 0.2;
-  const SyntheticRig rig = stereo(so);
-  RigObservations data = rig.noisy;
-  size_t k = 0;
-  for (; k < data.cameras[1].frames.size(); ++k) {
-    const auto& frames0 = data.cameras[0].frames;
-    if (std::find(frames0.begin(), frames0.end(), data.cameras[1].frames[k]) != frames0.end()) break;
+  // At 0.3 px the shifted view pulls the shared frame's pose and so both cameras' first
+  // sigma: the threshold is taken again from the first fit on the inliers (outliers.cc).
+  // (Seed 2 at 0.3 px is not caught: the frame's pose settles between the two views, each
+  // with under half its points beyond the threshold.)
+  for (const auto& [noise, seed] : std::vector<std::pair<double, unsigned>>{{0.2, 1u}, {0.3, 1u}, {0.3, 3u}}) {
+    SCOPED_TRACE(::testing::Message() << noise << " px, seed " << seed);
+    SyntheticRigOptions so;
+    so.num_frames = 24;
+    so.noise_px = noise;
+    so.seed = seed;
+    const SyntheticRig rig = stereo(so);
+    RigObservations data = rig.noisy;
+    size_t k = 0;
+    for (; k < data.cameras[1].frames.size(); ++k) {
+      const auto& frames0 = data.cameras[0].frames;
+      if (std::find(frames0.begin(), frames0.end(), data.cameras[1].frames[k]) != frames0.end()) break;
+    }
+    ASSERT_LT(k, data.cameras[1].frames.size());
+    for (Eigen::Vector2d& p : data.cameras[1].views[k].image_points) p += Eigen::Vector2d(4.0, 0.0);
+    const RigResult result = calibrate_rig(data, rig_options(rig));
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_FALSE(result.cameras[1].calibration.views[k].used);
+    const std::string needle = "camera " + data.cameras[1].name + ", frame " +
+                               data.frame_names[static_cast<size_t>(data.cameras[1].frames[k])] + " dropped: ";
+    bool warned = false;
+    for (const std::string& w : result.warnings) warned = warned || w.find(needle) != std::string::npos;
+    EXPECT_TRUE(warned) << needle;
+    const CalibrationResult& c = result.cameras[1].calibration;
+    EXPECT_EQ(c.num_points_all, c.num_points + c.num_outliers);
+    // No false outliers in the other camera, and the rig where it is.
+    EXPECT_LT(result.cameras[0].calibration.num_outliers, 5);
+    EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 0.05);
   }
-  ASSERT_LT(k, data.cameras[1].frames.size());
-  for (Eigen::Vector2d& p : data.cameras[1].views[k].image_points) p += Eigen::Vector2d(4.0, 0.0);
-  const RigResult result = calibrate_rig(data, rig_options(rig));
-  ASSERT_TRUE(result.ok()) << result.message;
-  EXPECT_FALSE(result.cameras[1].calibration.views[k].used);
-  const std::string needle = "camera " + data.cameras[1].name + ", frame " +
-                             data.frame_names[static_cast<size_t>(data.cameras[1].frames[k])] + " dropped: ";
-  bool warned = false;
-  for (const std::string& w : result.warnings) warned = warned || w.find(needle) != std::string::npos;
-  EXPECT_TRUE(warned) << needle;
-  const CalibrationResult& c = result.cameras[1].calibration;
-  EXPECT_EQ(c.num_points_all, c.num_points + c.num_outliers);
-  EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 0.05);
 }
 
 TEST(RigTest, ChainOfDifferentModelsExactRecoveryWithoutNoise) {

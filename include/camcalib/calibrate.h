@@ -180,9 +180,12 @@ struct CalibrationResult {
   Eigen::MatrixXd camera_frame_covariance;
 
   std::vector<StageReport> stages;
-  int iterations = 0;        ///< Of the final least-squares solve.
+  /// Of every solve over all the views (Ceres' and Gauss-Newton's, outlier rounds
+  /// included; the sample's fit is in `stages`).
+  int iterations = 0;
   bool converged = false;
-  std::string solver_message;  ///< Ceres' termination message.
+  /// How the last solve ended: Ceres' termination message, or Gauss-Newton's.
+  std::string solver_message;
   double initial_rms_px = 0.0;  ///< Before the refinement.
   double seconds = 0.0;         ///< Wall time of calibrate().
 

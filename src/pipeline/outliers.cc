@@ -341,8 +341,13 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
   // Gauss-Newton to the tight tolerances from a point next to the minimum, whose last
   // system is the covariance's; at a coefficient's null value the fit with it held.
   const auto polish = [&](int* iterations) {
-    return settle_on_null_value(solver, problem, &outcome.final_system, iterations) ||
-           joint_gauss_newton(solver, problem, &outcome.final_system, iterations);
+    if (!settle_on_null_value(solver, problem, &outcome.final_system, iterations) &&
+        !joint_gauss_newton(solver, problem, &outcome.final_system, iterations)) {
+      return false;
+    }
+    outcome.solver_message = "Gauss-Newton on the reduced system: converged in " +
+                             std::to_string(*iterations) + " steps";
+    return true;
   };
   if (start == RefinementStart::kNearMinimum) {
     // The start is each camera at its own minimum: Gauss-Newton reaches the joint one in a
@@ -352,8 +357,6 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
     if (polish(&iterations)) {
       outcome.iterations = iterations;
       outcome.converged = true;
-      outcome.solver_message = "Gauss-Newton on the reduced system: converged in " +
-                               std::to_string(iterations) + " steps";
     } else {
       outcome.final_system.reset();
       outcome.iterations = iterations;
@@ -411,12 +414,20 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
   // With no point beyond the threshold after plain least squares, that fit is final.
   if (above == 0 && !robust) return outcome;
 
-  const std::vector<double> threshold = thresholds(false);
+  // The thresholds: from the least-squares (or robust) fit, then once more from the first
+  // fit on the inliers and after a round that dropped a view, the fits whose residuals no
+  // longer hold the points rejected; otherwise held, so that the rounds reach a fixed point.
+  // In a rig, a view that fits alone but not with the other cameras pulls the shared
+  // frame's pose and every camera's first sigma; only the refit shows its camera's own.
+  std::vector<double> threshold = thresholds(false);
+  bool reestimate = true;
   std::vector<Eigen::Vector2d> residuals;
   bool weights_are_huber = robust;
   bool settled = false;
-  for (int round = 0; round < kMaxRejectionRounds + 1; ++round) {
-    // Classify every point against the current fit.
+  for (int round = 0; round < max_rejection_rounds + 1; ++round) {
+    // Classify every point against the current fit; the last round only classifies (against
+    // the last fit: the flags then describe it) and drops nothing.
+    const bool last = round == max_rejection_rounds;
     bool changed = false;
     int dropped = 0;
     for (JointFrame& frame : problem->frames) {
@@ -434,14 +445,15 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
         }
         const int inliers = static_cast<int>(residuals.size()) - outliers;
         const JointCamera& camera = problem->cameras[static_cast<size_t>(o.camera)];
-        if (outliers > camera.max_outlier_fraction * static_cast<double>(residuals.size()) ||
-            inliers < 4) {
+        if (!last && (outliers > camera.max_outlier_fraction * static_cast<double>(residuals.size()) ||
+                      inliers < 4)) {
           DroppedView d;
           d.camera = o.camera;
           d.view = o.view;
           d.frame_id = frame.id;
           d.problem = std::to_string(outliers) + " of its " + std::to_string(residuals.size()) +
-                      " points are outliers (residual above " + format_px(t) + " px); dropped";
+                      " points are outliers" + (num_cameras > 1 ? " in the joint solve" : "") +
+                      " (residual above " + format_px(t) + " px); dropped";
           d.num_outliers = outliers;
           double all = 0.0;
           for (size_t i = 0; i < o.inlier.size(); ++i) {
@@ -464,8 +476,7 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
       settled = true;
       break;
     }
-    // The last round only classifies (against the last fit): the flags then describe it.
-    if (round == kMaxRejectionRounds) break;
+    if (last) break;
     if (dropped > 0) {
       problem->frames.erase(std::remove_if(problem->frames.begin(), problem->frames.end(),
                                            [](const JointFrame& f) { return f.observations.empty(); }),
@@ -487,10 +498,11 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
       // The problem's blocks follow the frames and views: build it anew.
       refinement = std::make_unique<JointRefinement>(solver, problem);
     }
-    // The plain least-squares fit on the inliers. After a converged fit that lost only a
-    // few points, Gauss-Newton reaches it in a step or two; otherwise Ceres, warm.
+    // The plain least-squares fit on the inliers. After a converged fit that lost a few
+    // points (or views), Gauss-Newton reaches it in a step or two; otherwise Ceres, warm,
+    // from where Gauss-Newton stopped.
     int iterations = 0;
-    const bool polished = !weights_are_huber && outcome.converged && dropped == 0 && polish(&iterations);
+    const bool polished = !weights_are_huber && outcome.converged && polish(&iterations);
     outcome.iterations += iterations;
     if (polished) {
       outcome.converged = true;
@@ -503,6 +515,12 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
     weights_are_huber = false;
     outcome.stages.push_back({polished ? "inliers (Gauss-Newton polish)" : "inliers (refinement)",
                               joint_rms(*problem, solver.num_threads)});
+    if (reestimate || dropped > 0) {
+      sigma = camera_sigmas(*problem);
+      threshold = thresholds(false);
+      outcome.robust_sigma_px = sigma;
+      reestimate = false;
+    }
   }
   if (!settled) {
     std::string limits;
@@ -511,7 +529,7 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
                 (problem->cameras[c].name.empty() ? "" : " (camera " + problem->cameras[c].name + ")");
     }
     outcome.warnings.push_back(
-        "outlier rejection did not settle in " + std::to_string(kMaxRejectionRounds) +
+        "outlier rejection did not settle in " + std::to_string(max_rejection_rounds) +
         " rounds (points near the threshold of " + limits +
         " move in and out); the flags describe the last fit, whose inlier set differs from "
         "the one it was fitted to");

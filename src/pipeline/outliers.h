@@ -20,8 +20,9 @@ namespace camcalib::detail {
 /// Corner detectors are never better than this; it keeps noise-free data from having every
 /// point rejected against a zero sigma.
 constexpr double kMinRobustSigmaPx = 0.01;
-/// The most rounds of reject-and-refit before the inlier set is taken as it is.
-constexpr int kMaxRejectionRounds = 10;
+/// The most rounds of reject-and-refit before the inlier set is taken as it is. A variable
+/// only so that tests can reach the last round; nothing else changes it.
+inline int max_rejection_rounds = 10;
 /// Above this many frames the refinement may start from a fit of a spread sample of them
 /// (outliers.cc, docs/method.md "Many views: a sample first"). A variable only so that
 /// tests can compare with the path without the sample; nothing else changes it.
