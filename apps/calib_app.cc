@@ -1694,8 +1694,10 @@ int run_compare(int argc, char** argv) {
 
 int run(int argc, char** argv) {
   // calib_app rig and calib_app compare have their own flags (rig_command.cc, run_compare()).
-  if (argc > 1 && std::string(argv[1]) == "rig") return camcalib::app::run_rig(argc - 1, argv + 1);
-  if (argc > 1 && std::string(argv[1]) == "rectify") return camcalib::app::run_rectify(argc - 1, argv + 1);
+  if (argc > 1 && std::string(argv[1]) == "rig") return camcalib::app::run_rig(argc - 1, argv + 1, docs_help());
+  if (argc > 1 && std::string(argv[1]) == "rectify") {
+    return camcalib::app::run_rectify(argc - 1, argv + 1, docs_help());
+  }
   // calib_app board: a target to print (run_board above).
   if (argc > 1 && std::string(argv[1]) == "board") return run_board(argc - 1, argv + 1);
   if (argc > 1 && std::string(argv[1]) == "compare") return run_compare(argc - 1, argv + 1);

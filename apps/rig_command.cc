@@ -88,7 +88,7 @@ struct CameraInput {
 
 }  // namespace
 
-int run_rig(int argc, char** argv) {
+int run_rig(int argc, char** argv, const std::string& docs) {
   CLI::App app{"Calibrates a rig of cameras (stereo or more, partial overlap): every camera's\n"
                "intrinsics and each camera's pose relative to the first (the reference).",
                "calib_app rig"};
@@ -101,7 +101,7 @@ int run_rig(int argc, char** argv) {
                  "COLSxROWS, with --images: a chessboard's inner corners, a ChArUco board's squares");
   app.add_option("--target", o.target,
                  "With --images: the board, chessboard or charuco (an OpenCV ChArUco board: "
-                 "needs --marker; partial views are used)")
+                 "needs --marker; partial views are used); circle grids are refused")
       ->check(CLI::IsMember({"chessboard", "charuco", "circles", "acircles"}));
   app.add_option("--marker", o.marker, "With --target charuco: the side of a marker, in the unit of --square")
       ->check(positive_number());
@@ -121,7 +121,7 @@ int run_rig(int argc, char** argv) {
   app.add_flag("--fix-intrinsics", o.fix_intrinsics,
                "Hold every camera at its --initial-guess; estimate the poses only");
   app.add_option("--initial-guess", o.guesses, "NAME=FILE: a camera's calibration to start from");
-  app.add_flag("--keep-outliers", o.keep_outliers, "Do not reject outliers");
+  app.add_flag("--keep-outliers,--no-outlier-rejection", o.keep_outliers, "Do not reject outliers");
   app.add_option("--report", o.report, "Directory for the report (rig from above, visibility, per camera)");
   app.add_option("--threads", o.threads, "Threads (0: all cores)")->check(CLI::NonNegativeNumber);
   app.add_flag("--quiet,-q", o.quiet, "Only errors");
@@ -129,7 +129,7 @@ int run_rig(int argc, char** argv) {
   app.footer("Exit codes: 0 success, 2 usage error, 3 input error (a file unreadable or\n"
              "malformed, views that cannot be matched into frames, different boards), 4\n"
              "calibration failed (a camera cannot be calibrated, cameras not connected by\n"
-             "shared frames).\n");
+             "shared frames).\n\n" + docs);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -287,6 +287,10 @@ int run_rig(int argc, char** argv) {
     }
   }
   ResultFormat format = ResultFormat::kJson;
+  if (!o.format.empty() && o.output.empty()) {
+    print_error("--format " + o.format + " requires --output FILE");
+    return kExitUsage;
+  }
   if (!o.output.empty()) {
     if (!o.format.empty()) {
       format = *parse_result_format(o.format);
@@ -345,6 +349,18 @@ int run_rig(int argc, char** argv) {
     }
   }
 
+  // Rectification (OpenCV, ROS) and Kalibr's resolution need every image size: from the
+  // images, else --image-size or the guess; refused before the work, as for one camera.
+  if (!o.output.empty() && !from_images &&
+      (format == ResultFormat::kOpenCv || result_format_needs_image_size(format))) {
+    for (const CameraInput& camera : cameras) {
+      if (camera.image_width > 0) continue;
+      print_error(std::string("--format ") + result_format_name(format) + " needs every camera's image size: "
+                  "give --image-size " + camera.name + "=WxH (or one --image-size WxH for all)");
+      return kExitUsage;
+    }
+  }
+
   // --- Views per camera ---
   std::vector<IoError> errors;
   for (CameraInput& camera : cameras) {
@@ -381,6 +397,13 @@ int run_rig(int argc, char** argv) {
       for (IoError& e : found.errors) errors.push_back(std::move(e));
       if (!o.quiet) {
         for (const IoError& w : found.warnings) std::cerr << "calib_app: warning: " << w.to_string() << "\n";
+        // Most images without the board: most often a wrong --pattern.
+        if (!charuco && found.num_without_board > 0 && 2 * found.num_without_board >= found.num_images) {
+          std::cerr << "calib_app: warning: camera " << camera.name << ": " << found.num_without_board << " of "
+                    << found.num_images << " images hold no chessboard of " << pattern_cols << " x "
+                    << pattern_rows << " inner corners: check --pattern " << o.pattern
+                    << " (the inner corners per row and per column, one fewer than the squares)\n";
+        }
         // A board larger than --pattern (each view a different part of it): as for one camera.
         if (found.pattern_warning) {
           std::cerr << "calib_app: warning: camera " << camera.name << ": "
@@ -432,8 +455,32 @@ int run_rig(int argc, char** argv) {
     for (IoError& e : match.errors) errors.push_back(std::move(e));
   }
   if (!errors.empty()) {
-    for (const IoError& e : errors) print_error(e.to_string());
+    // As for one camera: past five, the first five show what is wrong (--verbose: all).
+    const size_t shown = o.verbose ? errors.size() : std::min<size_t>(5, errors.size());
+    for (size_t i = 0; i < shown; ++i) print_error(errors[i].to_string());
+    if (shown < errors.size()) {
+      print_error("... and " + std::to_string(errors.size() - shown) +
+                  " more errors (--verbose lists them)");
+    }
     return kExitInput;
+  }
+  // A camera listed twice under two names (the same directory, or patterns matching the
+  // same files) would calibrate a rig of one camera with a zero baseline.
+  {
+    std::map<std::string, size_t> owner;
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      for (const std::string& file : cameras[c].files) {
+        std::error_code ec;
+        std::filesystem::path key = std::filesystem::weakly_canonical(file, ec);
+        if (ec) key = std::filesystem::absolute(file, ec);
+        const auto [it, inserted] = owner.emplace(key.string(), c);
+        if (inserted || it->second == c) continue;
+        print_error(file + ": a view of camera " + cameras[it->second].name + " and of camera " +
+                    cameras[c].name + ": each camera needs its own views (the same " +
+                    (from_images ? "images" : "corner files") + " given for two cameras)");
+        return kExitUsage;
+      }
+    }
   }
   RigObservations rig;
   rig.frame_names = match.frame_names;
@@ -529,7 +576,7 @@ int run_rig(int argc, char** argv) {
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return result.frames[a].rms_px > result.frames[b].rms_px; });
   out << "\nRMS reprojection error: " << fmt("%.6g", result.rms_px) << " px per point (" << result.num_points
-      << " points, " << order.size() << " frames)\n";
+      << " inliers, " << order.size() << " frames)\n";
   out << (o.verbose ? "Frames (worst first):\n" : "Worst frames:\n") << "  frame            cameras    rms_px\n";
   const size_t shown = o.verbose ? order.size() : std::min<size_t>(5, order.size());
   for (size_t i = 0; i < shown; ++i) {
@@ -545,7 +592,10 @@ int run_rig(int argc, char** argv) {
   return kExitSuccess;
 }
 
-int run_rectify(int argc, char** argv) {
+// Above this RMS disparity across the baseline, rectify warns (see there).
+constexpr double kLargeRectificationErrorPx = 2.0;
+
+int run_rectify(int argc, char** argv, const std::string& docs) {
   CLI::App app{"Rectifies the image pairs of a stereo rig (cv::stereoRectify, zero disparity) and\n"
                "measures the rectification error: the disparity across the baseline of the\n"
                "chessboard corners after rectification (0 for a perfect calibration).",
@@ -561,7 +611,7 @@ int run_rectify(int argc, char** argv) {
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "Print nothing but warnings and errors");
   app.footer("Exit codes: 0 success, 2 usage error, 3 input error (the calibration cannot be\n"
-             "read, the images cannot be paired, --out cannot be written).\n");
+             "read, the images cannot be paired, --out cannot be written).\n\n" + docs);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -622,6 +672,14 @@ int run_rectify(int argc, char** argv) {
       std::cout << " (" << result.worst_pair << ", corner " << result.worst_point << ")";
     }
     std::cout << "\n";
+  }
+  // A calibration of this rig leaves a fraction of a pixel (the sample: 0.17 px RMS); tens
+  // of pixels are images swapped or from another rig.
+  if (options.pattern && result.measured_pairs > 0 && result.rms_px > kLargeRectificationErrorPx) {
+    std::cerr << "calib_app: warning: the rectification error is large (RMS " << fmt("%.3g", result.rms_px)
+              << " px across the baseline): check that the first --images are camera " << cameras[0].name
+              << "'s (the reference's), the second camera " << cameras[1].name
+              << "'s, and that the calibration is of this rig\n";
   }
   return kExitSuccess;
 }

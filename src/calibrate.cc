@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 
 #include "homography.h"
+#include "pipeline/calibrate_camera.h"
 #include "pipeline/covariance.h"
 #include "pipeline/diagnostics.h"
 #include "pipeline/initialise.h"
@@ -174,7 +175,7 @@ std::string check_options(const CalibrationOptions& options, const ModelInfo& in
 
 // calibrate() on board points in units whose size is of order 1 (see calibrate()).
 CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
-                                           const CalibrationOptions& options) {
+                                           const CalibrationOptions& options, bool diagnose) {
   const auto start = Clock::now();
   const ModelInfo& info = model_info(options.model);
   CalibrationResult result;
@@ -520,7 +521,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
 
   if (!redundancy.empty()) result.warnings.push_back(redundancy);
   // --- What looks wrong (docs/method.md, "Warnings") ---
-  detail::add_diagnostics(views, final_system->S, basis, &result);
+  if (diagnose) detail::add_diagnostics(views, final_system->S, basis, &result);
 
   result.status = Status::kSuccess;
   // The counts in the words of the summary, the JSON file and the report (calibrate.h).
@@ -556,14 +557,19 @@ double board_unit(const std::vector<View>& views) {
 // floating point, and a no-op for boards of about one unit) and the translations
 // multiplied back: the result does not depend on the unit.
 CalibrationResult calibrate(const std::vector<View>& views, const CalibrationOptions& options) {
+  return detail::calibrate_camera(views, options, true);
+}
+
+CalibrationResult detail::calibrate_camera(const std::vector<View>& views,
+                                           const CalibrationOptions& options, bool diagnose) {
   const auto start = Clock::now();
   const double unit = board_unit(views);
-  if (unit == 1.0) return calibrate_in_board_units(views, options);
+  if (unit == 1.0) return calibrate_in_board_units(views, options, diagnose);
   std::vector<View> scaled = views;
   for (View& view : scaled) {
     for (Eigen::Vector2d& b : view.board_points) b /= unit;
   }
-  CalibrationResult result = calibrate_in_board_units(scaled, options);
+  CalibrationResult result = calibrate_in_board_units(scaled, options, diagnose);
   for (ViewResult& view : result.views) {
     view.T_cam_board = SE3(view.T_cam_board.quaternion(), unit * view.T_cam_board.translation());
   }

@@ -13,7 +13,9 @@
 #include <Eigen/Dense>
 
 #include "pipeline/cost.h"
+#include "pipeline/calibrate_camera.h"
 #include "pipeline/covariance.h"
+#include "pipeline/diagnostics.h"
 #include "pipeline/joint.h"
 #include "pipeline/outliers.h"
 #include "pipeline/problem.h"
@@ -357,15 +359,16 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       camera_options.coefficients = std::vector<std::string>{};
     }
     CameraState& state = cameras[c];
-    state.alone = calibrate(rig.cameras[c].views, camera_options);
+    // Without the diagnostics: they are made of the joint fit (below).
+    state.alone = detail::calibrate_camera(rig.cameras[c].views, camera_options, false);
     RigCameraResult& out = result.cameras[c];
     out.calibration = state.alone;
     // The solo run's noise and mean-pcam block are not the rig's (and were computed on the
     // board points divided by the rig's unit): none until the joint solve sets the noise.
     out.calibration.camera_frame_covariance.resize(0, 0);
     out.calibration.pixel_noise_px = 0.0;
-    // The diagnostics (src/pipeline/diagnostics.cc) ran on the camera alone, before the
-    // joint solve moved its parameters: their numbers are the solo run's, and say so.
+    // What the camera's own calibration said of its views (skipped, dropped) is the solo
+    // run's, and says so.
     for (std::string& w : out.calibration.warnings) w = "calibrated alone: " + w;
     for (const std::string& w : out.calibration.warnings) {
       result.warnings.push_back("camera " + rig.cameras[c].name + ", " + w);
@@ -548,7 +551,12 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     joint.outlier_threshold = camera_options.outlier_threshold;
     joint.huber_threshold = camera_options.huber_threshold;
     joint.max_outlier_fraction = camera_options.max_outlier_fraction;
-    joint.needed_views = 1;
+    // As calibrate() counts them (calibrate.h): with the intrinsics held, one view places
+    // the camera.
+    const bool known_centre = camera_options.fix_principal_point && !camera_options.estimate_skew;
+    joint.needed_views = options.fix_intrinsics || camera_options.initial_guess || known_centre
+                             ? 1
+                             : (camera_options.estimate_skew ? 3 : 2);
     problem.cameras.push_back(std::move(joint));
   }
   for (size_t f = 0; f < num_frames; ++f) {
@@ -576,6 +584,10 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     ViewResult& vr = result.cameras[static_cast<size_t>(d.camera)].calibration.views[static_cast<size_t>(d.view)];
     vr.used = false;
     vr.num_outliers = d.num_outliers;
+    vr.outlier_indices = d.outlier_indices;
+    vr.rms_all_px = d.rms_all_px;
+    vr.residuals = d.residuals;
+    vr.T_cam_board = d.T_cam_board;
     vr.problem = d.problem;
   }
   if (!outcome.ok) return fail(std::move(result), outcome.status, outcome.problem, start);
@@ -801,11 +813,36 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     const Vector6d sd = out.T_cam_ref_covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     out.T_cam_ref_std_dev << sd.head<3>() * (180.0 / M_PI), sd.tail<3>();
   }
+  // What looks wrong about each camera in the joint fit (docs/method.md, "Warnings"): the
+  // diagnostics of one camera, its near-null directions from its marginal information,
+  // the inverse of its block of the covariance per unit variance.
+  for (size_t c = 0; c < num_cameras; ++c) {
+    CalibrationResult& calibration = result.cameras[c].calibration;
+    calibration.message = "calibrated in the rig from " + std::to_string(calibration.num_used_views) +
+                          " views: " + std::to_string(calibration.num_points) + " inliers of " +
+                          std::to_string(calibration.num_points_all) + " points, RMS " +
+                          format_number(calibration.rms_px) + " px per point";
+    const Eigen::MatrixXd& basis = cov.bases[c];
+    const int k = static_cast<int>(basis.cols());
+    Eigen::MatrixXd information = Eigen::MatrixXd::Zero(k, k);
+    Eigen::VectorXd weakest;
+    if (k > 0 && !detail::invert_jacobi_scaled(inverse.block(cov.layout.offset[c], cov.layout.offset[c], k, k),
+                                               &information, &weakest)) {
+      information.setZero(k, k);
+    }
+    const size_t solo = calibration.warnings.size();
+    detail::add_diagnostics(rig.cameras[c].views, information, basis, &calibration);
+    for (size_t w = solo; w < calibration.warnings.size(); ++w) {
+      result.warnings.push_back("camera " + rig.cameras[c].name + ": " + calibration.warnings[w]);
+    }
+  }
 
   result.status = Status::kSuccess;
+  int all_points = 0;
+  for (const RigCameraResult& camera : result.cameras) all_points += camera.calibration.num_points_all;
   result.message = "calibrated " + std::to_string(num_cameras) + " cameras from " +
-                   std::to_string(used_frames) + " frames and " +
-                   std::to_string(result.num_points) + " points, RMS " +
+                   std::to_string(used_frames) + " frames: " + std::to_string(result.num_points) +
+                   " inliers of " + std::to_string(all_points) + " points, RMS " +
                    format_number(result.rms_px) + " px per point";
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;

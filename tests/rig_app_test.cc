@@ -2,6 +2,7 @@
 // JSON, Kalibr, OpenCV and ROS files read back (nlohmann-json, cv::FileStorage), the
 // summary, --fix-intrinsics; and every bad input: exit code, one-line message, nothing
 // written.
+#include <algorithm>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -67,6 +68,11 @@ TEST(RigAppTest, StereoSampleJsonAndSummary) {
   // The rotation's standard deviations are of a small rotation about the axes, not of rvec.
   EXPECT_THAT(r.out, HasSubstr("std dev of a small rotation about the camera's x y z (deg) "));
   EXPECT_THAT(r.out, HasSubstr("Worst frames:"));
+  EXPECT_THAT(r.out, HasSubstr("calibrated 2 cameras from 13 frames: 1375 inliers of 1404 points"));
+  // What looks wrong is said of the joint fit, per camera (the left camera's k2 and k3 are
+  // poorly determined by these views), not of each camera calibrated alone.
+  EXPECT_THAT(r.err, HasSubstr("calib_app: warning: camera left: parameters not determined by the data"));
+  EXPECT_THAT(r.err, Not(HasSubstr("calibrated alone: parameters not determined")));
   const Json j = Json::parse(testing::read_text(out));
   ASSERT_EQ(j["cameras"].size(), 2u);
   EXPECT_EQ(j["reference"], "left");
@@ -239,7 +245,56 @@ TEST(RigAppTest, NoFrameInCommon) {
   TempDir tmp;
   const std::string right = tmp.file("right");
   copy_dir(kRight, right, [](const std::string& n) { return "right" + std::to_string(50 + number_of(n)) + ".txt"; });
-  expect_failure(tmp, stereo_args(kLeft, right, {}), 3, "no frame in common with any other camera");
+  expect_failure(tmp, stereo_args(kLeft, right, {}), 3,
+                 "left: no frame in common with right (their files, e.g. left01.txt and right51.txt, "
+                 "match by neither name nor number");
+  // One line for the pair.
+  const RunResult r = run_app(tmp, stereo_args(kLeft, right, {}));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+// The same views given for two cameras (one directory twice, or patterns matching the same
+// files) would be a rig of one camera with a zero baseline: a usage error, nothing written.
+TEST(RigAppTest, TheSameViewsForTwoCamerasAreRefused) {
+  TempDir tmp;
+  expect_failure(tmp, stereo_args(kLeft, kLeft, {}), 2,
+                 "left01.txt: a view of camera left and of camera right: each camera needs its own views");
+  // The same directory through another path.
+  expect_failure(tmp, stereo_args(kLeft, kLeft + "/../left", {}), 2, "each camera needs its own views");
+}
+
+// The output's needs checked before the work: --format needs --output, and the stereo and
+// Kalibr files the image sizes (from the images, --image-size or the guesses).
+TEST(RigAppTest, FormatProblemsAreUsageErrorsBeforeTheSolve) {
+  TempDir tmp;
+  const RunResult no_output = run_app(tmp, {"rig", "--corners", "left=" + kLeft, "--corners", "right=" + kRight,
+                                            "--square", "25", "--format", "opencv"});
+  EXPECT_EQ(no_output.exit_code, 2);
+  EXPECT_THAT(no_output.err, HasSubstr("--format opencv requires --output FILE"));
+  expect_failure(tmp, {"rig", "--corners", "left=" + kLeft, "--corners", "right=" + kRight, "--square", "25",
+                       "--format", "ros"},
+                 2, "--format ros needs every camera's image size: give --image-size left=WxH");
+}
+
+// An OpenCV stereo file named .xml is XML (cv::FileStorage reads both); ROS camera_info
+// files are .yaml whatever --output's extension.
+TEST(RigAppTest, OpenCvXmlAndRosExtensions) {
+  TempDir tmp;
+  const std::string xml = tmp.file("rig.xml");
+  const RunResult r = run_app(tmp, stereo_args(kLeft, kRight, {"-o", xml}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(testing::read_text(xml), StartsWith("<?xml"));
+  cv::FileStorage fs(xml, cv::FileStorage::READ);
+  cv::Mat T;
+  fs["T"] >> T;
+  ASSERT_EQ(T.rows, 3);
+  EXPECT_NEAR(T.at<double>(0, 0), -83.19, 0.05);
+  const std::string json = tmp.file("ros.json");
+  const RunResult ros = run_app(tmp, stereo_args(kLeft, kRight, {"-o", json, "--format", "ros"}));
+  ASSERT_EQ(ros.exit_code, 0) << ros.err;
+  EXPECT_TRUE(fs::exists(tmp.file("ros-left.yaml")));
+  EXPECT_TRUE(fs::exists(tmp.file("ros-right.yaml")));
+  EXPECT_FALSE(fs::exists(tmp.file("ros-left.json")));
 }
 
 TEST(RigAppTest, DuplicateFrameNumbers) {

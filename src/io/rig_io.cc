@@ -108,6 +108,17 @@ FrameMatch match_frames(const std::vector<std::string>& camera_names,
   for (size_t c = 0; c < n; ++c) {
     for (int f : match.frames[c]) ++count[static_cast<size_t>(f)];
   }
+  // Two cameras without a frame in common: one error naming both.
+  if (n == 2 && std::none_of(count.begin(), count.end(), [](int k) { return k > 1; })) {
+    const auto example = [&](size_t c) {
+      return files[c].empty() ? std::string("(no files)") : base(files[c].front());
+    };
+    match.errors.push_back({camera_names[0], 0,
+                            "no frame in common with " + camera_names[1] + " (their files, e.g. " +
+                                example(0) + " and " + example(1) +
+                                ", match by neither name nor number; --match order pairs them by position)"});
+    return match;
+  }
   for (size_t c = 0; c < n && n > 1; ++c) {
     const bool shares = std::any_of(match.frames[c].begin(), match.frames[c].end(),
                                     [&](int f) { return count[static_cast<size_t>(f)] > 1; });
@@ -276,9 +287,9 @@ IoStatus kalibr_text(const RigResult& result, const RigFileOptions& options, std
   return IoStatus::success();
 }
 
-IoStatus opencv_text(const StereoRectification& s, const RigResult& result, std::string* text) {
+IoStatus opencv_text(const StereoRectification& s, const RigResult& result, bool xml, std::string* text) {
   try {
-    cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+    cv::FileStorage fs(xml ? ".xml" : ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
     fs.writeComment("Stereo calibration written by camcalib " + std::string(kVersion) + " (" +
                     result.cameras[0].name + " = camera 1, " + result.cameras[1].name +
                     " = camera 2): M1 D1 M2 D2 as OpenCV's intrinsics.yml, R T E F from camera 1 "
@@ -331,8 +342,9 @@ std::string ros_text(const StereoRectification& s, const RigResult& result, int 
 
 std::string ros_path(const std::string& path, const std::string& name) {
   const std::filesystem::path p(path);
+  // camera_info files are YAML whatever the extension given.
   std::string ext = p.extension().string();
-  if (ext.empty()) ext = ".yaml";
+  if (ext != ".yaml" && ext != ".yml") ext = ".yaml";
   return (p.parent_path() / (p.stem().string() + "-" + name + ext)).string();
 }
 
@@ -432,7 +444,7 @@ IoStatus format_rig_result(ResultFormat format, const RigResult& result, const R
           if (std::find(warnings->begin(), warnings->end(), w) == warnings->end()) warnings->push_back(w);
         }
       }
-      if (format == ResultFormat::kOpenCv) return opencv_text(s, result, text);
+      if (format == ResultFormat::kOpenCv) return opencv_text(s, result, options.xml, text);
       *text = ros_text(s, result, ros_camera);
       return IoStatus::success();
     }
@@ -444,10 +456,12 @@ IoStatus write_rig_result(const std::string& path, ResultFormat format, const Ri
                           const RigFileOptions& options, std::vector<std::string>* written,
                           std::vector<std::string>* warnings) {
   std::vector<std::pair<std::string, std::string>> files;
+  RigFileOptions file_options = options;
+  file_options.xml = detail::lower_extension(path) == ".xml";
   const int count = format == ResultFormat::kRos ? static_cast<int>(result.cameras.size()) : 1;
   for (int c = 0; c < count; ++c) {
     std::string text;
-    IoStatus status = format_rig_result(format, result, options, &text, c, warnings);
+    IoStatus status = format_rig_result(format, result, file_options, &text, c, warnings);
     if (!status.ok()) {
       status.error->file = path;
       return status;

@@ -178,20 +178,40 @@ IoStatus write_rig_report(const std::string& dir, const RigObservations& rig, co
       !detail::imwrite((tmp / "visibility.png").string(), draw_visibility(rig, result))) {
     return give_up(IoStatus::failure(dir, 0, "cannot write the report's pictures"));
   }
-  std::string html = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>camcalib rig report</title></head>\n<body>\n"
-                     "<h1>Rig calibration</h1>\n<p>" + result.message + "</p>\n<table border=\"1\" cellpadding=\"4\">\n"
-                     "<tr><th>camera</th><th>model</th><th>RMS px</th><th>rvec (deg)</th><th>t (board units)</th>"
-                     "<th>std dev rot (deg) / t</th></tr>\n";
+  const std::string& reference = result.cameras[0].name;
+  std::string html = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>camcalib rig report</title>\n"
+                     "<style>body{font-family:sans-serif;margin:2em;max-width:75em}table{border-collapse:collapse}"
+                     "td,th{border:1px solid #999;padding:4px 8px;text-align:right}th{background:#eee}"
+                     "td:first-child,td:nth-child(2){text-align:left}</style></head>\n<body>\n"
+                     "<h1>Rig calibration</h1>\n<p>" + result.message + "</p>\n"
+                     "<p>Each camera's pose is T_cam_" + reference + " (a point in " + reference +
+                     "'s frame, the reference, mapped into the camera's): rvec its rotation, t its "
+                     "translation; the camera's centre in " + reference + "'s frame is -R<sup>T</sup> t "
+                     "(the picture below). Standard deviations: a small rotation about the camera's "
+                     "x y z, and t's components.</p>\n<table>\n"
+                     "<tr><th>camera</th><th>model</th><th>RMS px</th><th>fx, fy</th><th>rvec (deg)</th>"
+                     "<th>t (board units)</th><th>baseline</th><th>std dev rot (deg) / t</th></tr>\n";
   for (size_t c = 0; c < result.cameras.size(); ++c) {
     const RigCameraResult& camera = result.cameras[c];
-    char row[512];
+    char row[1024];
     const Eigen::Vector3d r = camera.T_cam_ref.rvec() * (180.0 / M_PI), t = camera.T_cam_ref.translation();
     const Vector6d& sd = camera.T_cam_ref_std_dev;
-    std::snprintf(row, sizeof row,
-                  "<tr><td><a href=\"%s/index.html\">%s</a></td><td>%s</td><td>%.4f</td><td>%.4f %.4f %.4f</td>"
-                  "<td>%.6g %.6g %.6g</td><td>%.3g %.3g %.3g / %.3g %.3g %.3g</td></tr>\n",
-                  camera.name.c_str(), camera.name.c_str(), camera.calibration.camera.model_name(),
-                  camera.rms_px, r.x(), r.y(), r.z(), t.x(), t.y(), t.z(), sd[0], sd[1], sd[2], sd[3], sd[4], sd[5]);
+    const CameraParams& p = camera.calibration.camera.params();
+    if (c == 0) {
+      std::snprintf(row, sizeof row,
+                    "<tr><td><a href=\"%s/index.html\">%s</a></td><td>%s</td><td>%.4f</td><td>%.6g, %.6g</td>"
+                    "<td colspan=\"4\" style=\"text-align:center\">the reference</td></tr>\n",
+                    camera.name.c_str(), camera.name.c_str(), camera.calibration.camera.model_name(),
+                    camera.rms_px, p[kFx], p[kFy]);
+    } else {
+      std::snprintf(row, sizeof row,
+                    "<tr><td><a href=\"%s/index.html\">%s</a></td><td>%s</td><td>%.4f</td><td>%.6g, %.6g</td>"
+                    "<td>%.4f %.4f %.4f</td><td>%.6g %.6g %.6g</td><td>%.6g</td>"
+                    "<td>%.3g %.3g %.3g / %.3g %.3g %.3g</td></tr>\n",
+                    camera.name.c_str(), camera.name.c_str(), camera.calibration.camera.model_name(),
+                    camera.rms_px, p[kFx], p[kFy], r.x(), r.y(), r.z(), t.x(), t.y(), t.z(), t.norm(), sd[0],
+                    sd[1], sd[2], sd[3], sd[4], sd[5]);
+    }
     html += row;
     std::vector<View> views = rig.cameras[c].views;
     const IoStatus s = write_report((tmp / camera.name).string(), views, camera.calibration);

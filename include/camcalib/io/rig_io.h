@@ -44,6 +44,8 @@ struct RigFileOptions {
   std::optional<BoardInfo> board;
   /// Per camera, as calibrate_rig() was given them (may be one for all).
   std::vector<CalibrationOptions> calibration;
+  /// kOpenCv as XML instead of YAML (write_rig_result() sets it for a path ending in .xml).
+  bool xml = false;
 };
 
 /// OpenCV's rectification of a stereo pair (cv::stereoRectify with CALIB_ZERO_DISPARITY
@@ -62,8 +64,9 @@ struct StereoRectification {
 IoStatus stereo_rectification(const Camera& camera1, const Camera& camera2, const SE3& T_2_1,
                               StereoRectification* out);
 
-/// Writes `result` at `path` in `format`: kJson, kKalibr, kOpenCv (two cameras), kRos (two
-/// cameras: PATH_STEM-NAME.yaml per camera, e.g. rig-left.yaml; `written` lists the files).
+/// Writes `result` at `path` in `format`: kJson, kKalibr, kOpenCv (two cameras; XML for a
+/// path ending in .xml), kRos (two cameras: PATH_STEM-NAME.yaml per camera, e.g.
+/// rig-left.yaml, .yml kept; `written` lists the files).
 /// `warnings` (if not null) gets what the file's readers will not see (StereoRectification::warnings).
 IoStatus write_rig_result(const std::string& path, ResultFormat format, const RigResult& result,
                           const RigFileOptions& options, std::vector<std::string>* written,
