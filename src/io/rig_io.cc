@@ -67,7 +67,9 @@ FrameMatch match_frames(const std::vector<std::string>& camera_names,
     for (const std::string& f : files[c]) identical = identical && reference.count(stem(f)) > 0;
   }
   std::vector<std::vector<std::string>> keys(n);
-  if (identical && n > 1) {
+  // One camera (a rig of one) needs no matching: its frames are its files.
+  identical = identical || n == 1;
+  if (identical) {
     for (size_t c = 0; c < n; ++c) {
       for (const std::string& f : files[c]) keys[c].push_back(stem(f));
     }

@@ -10,6 +10,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "camcalib/io/corner_io.h"
 #include "camcalib/io/report.h"
 #include "rig_report_detail.h"
 #include "file_util.h"
@@ -134,29 +135,53 @@ cv::Mat draw_rig_from_above(const RigResult& result) {
 cv::Mat draw_visibility(const RigObservations& rig, const RigResult& result) {
   const int frames = static_cast<int>(rig.frame_names.size());
   const int cameras = static_cast<int>(rig.cameras.size());
-  const int cell = std::clamp(1200 / std::max(1, frames), 2, 24), top = 30;
-  const std::string legend = "frames (columns) seen by cameras (rows): green used, red skipped";
+  const int cell = std::clamp(1200 / std::max(1, frames), 2, 24), top = 48;
+  // Columns in natural order of the frame names (frames are numbered in order of first
+  // appearance, the reference camera's first).
+  std::vector<int> column_of(static_cast<size_t>(frames)), order(static_cast<size_t>(frames));
+  for (int f = 0; f < frames; ++f) order[static_cast<size_t>(f)] = f;
+  std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
+    return natural_less(rig.frame_names[static_cast<size_t>(x)], rig.frame_names[static_cast<size_t>(y)]);
+  });
+  for (int i = 0; i < frames; ++i) column_of[static_cast<size_t>(order[static_cast<size_t>(i)])] = i;
+  const std::string legend = "frames (columns, in name order) by cameras (rows): green used, red given but not used "
+                             "(skipped or dropped), white no view";
   // Wide enough for the longest camera name and for the whole legend, however few frames.
   int label = 100;
   for (const RigCameraObservations& camera : rig.cameras) {
     label = std::max(label, cv::getTextSize(camera.name, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, nullptr).width + 15);
   }
   const int legend_width = cv::getTextSize(legend, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, nullptr).width + 10;
-  cv::Mat image(top + cameras * 24 + 10, std::max(label + frames * cell + 10, legend_width), CV_8UC3,
+  // Frame names under the columns, as many as fit side by side.
+  int name_width = 1;
+  for (const std::string& name : rig.frame_names) {
+    name_width = std::max(name_width, cv::getTextSize(name, cv::FONT_HERSHEY_SIMPLEX, 0.35, 1, nullptr).width + 6);
+  }
+  const int every = std::max(1, (name_width + cell - 1) / cell);
+  cv::Mat image(top + cameras * 24 + 30, std::max(label + frames * cell + name_width, legend_width), CV_8UC3,
                 cv::Scalar(255, 255, 255));
   for (int c = 0; c < cameras; ++c) {
     cv::putText(image, rig.cameras[static_cast<size_t>(c)].name, cv::Point(5, top + c * 24 + 17),
                 cv::FONT_HERSHEY_SIMPLEX, 0.5, kInk, 1, cv::LINE_AA);
+    cv::rectangle(image, cv::Rect(label, top + c * 24 + 2, frames * cell, 20), cv::Scalar(220, 220, 220), 1);
     const RigCameraObservations& camera = rig.cameras[static_cast<size_t>(c)];
     for (size_t k = 0; k < camera.frames.size(); ++k) {
       const bool used = static_cast<size_t>(c) < result.cameras.size() &&
                         k < result.cameras[static_cast<size_t>(c)].calibration.views.size() &&
                         result.cameras[static_cast<size_t>(c)].calibration.views[k].used;
-      const cv::Rect r(label + camera.frames[k] * cell, top + c * 24 + 2, std::max(1, cell - 1), 20);
+      const int column = column_of[static_cast<size_t>(camera.frames[k])];
+      const cv::Rect r(label + column * cell, top + c * 24 + 2, std::max(1, cell - 1), 20);
       cv::rectangle(image, r, used ? cv::Scalar(60, 180, 60) : cv::Scalar(60, 60, 220), cv::FILLED);
     }
   }
+  for (int i = 0; i < frames; i += every) {
+    cv::putText(image, rig.frame_names[static_cast<size_t>(order[static_cast<size_t>(i)])],
+                cv::Point(label + i * cell, top + cameras * 24 + 18), cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1,
+                cv::LINE_AA);
+  }
   cv::putText(image, legend, cv::Point(5, 18), cv::FONT_HERSHEY_SIMPLEX, 0.45, kInk, 1, cv::LINE_AA);
+  cv::putText(image, "(a frame in which no camera found the board is not a column)", cv::Point(5, 36),
+              cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
   return image;
 }
 
