@@ -125,16 +125,18 @@ JointSystem joint_system(const JointProblem& problem, int num_threads, bool keep
     LocalFrame H_lf;
     Eigen::Matrix<double, 6, 6> H_ff;
   };
+  // The sums, a chunk's (Partial) or the whole system's, set to zero.
+  const auto zero = [&](auto* sums) {
+    sums->S.setZero(size, size);
+    sums->b.setZero(size);
+    if (!per_camera) return;
+    sums->R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
+    sums->frame_leverage.assign(num_cameras, 0.0);
+    sums->frame_pairs.setZero(static_cast<Eigen::Index>(num_cameras), static_cast<Eigen::Index>(num_cameras));
+  };
   parallel_over_views(num_frames, num_threads, [&](int chunk, size_t begin, size_t end) {
     Partial& partial = partials[static_cast<size_t>(chunk)];
-    partial.S.setZero(size, size);
-    partial.b.setZero(size);
-    if (per_camera) {
-      partial.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
-      partial.frame_leverage.assign(num_cameras, 0.0);
-      partial.frame_pairs.setZero(static_cast<Eigen::Index>(num_cameras),
-                                  static_cast<Eigen::Index>(num_cameras));
-    }
+    zero(&partial);
     Eigen::MatrixXd H_xf(size, 6);
     Eigen::Matrix<double, 6, Eigen::Dynamic> H_ff_inv_H_fx(6, size);
     Eigen::MatrixXd H_lf_G;
@@ -275,14 +277,7 @@ JointSystem joint_system(const JointProblem& problem, int num_threads, bool keep
       }
     }
   });
-  system.S.setZero(size, size);
-  system.b.setZero(size);
-  if (per_camera) {
-    system.R.assign(num_cameras, Eigen::MatrixXd::Zero(size, size));
-    system.frame_leverage.assign(num_cameras, 0.0);
-    system.frame_pairs.setZero(static_cast<Eigen::Index>(num_cameras),
-                               static_cast<Eigen::Index>(num_cameras));
-  }
+  zero(&system);
   for (const Partial& partial : partials) {
     if (!partial.ok) return system;
     system.S += partial.S;
