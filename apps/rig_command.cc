@@ -355,8 +355,10 @@ int run_rig(int argc, char** argv, const std::string& docs) {
       (format == ResultFormat::kOpenCv || result_format_needs_image_size(format))) {
     for (const CameraInput& camera : cameras) {
       if (camera.image_width > 0) continue;
-      print_error(std::string("--format ") + result_format_name(format) + " needs every camera's image size: "
-                  "give --image-size " + camera.name + "=WxH (or one --image-size WxH for all)");
+      const std::string what = o.format.empty() ? "--output " + o.output + " (" + result_format_name(format) + ")"
+                                                : "--format " + o.format;
+      print_error(what + " needs every camera's image size: give --image-size " + camera.name +
+                  "=WxH (or one --image-size WxH for all)");
       return kExitUsage;
     }
   }

@@ -828,7 +828,9 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     Eigen::VectorXd weakest;
     if (k > 0 && !detail::invert_jacobi_scaled(inverse.block(cov.layout.offset[c], cov.layout.offset[c], k, k),
                                                &information, &weakest)) {
-      information.setZero(k, k);
+      // Too ill-conditioned to invert back: the camera's own block of S, which shows the
+      // same near-null direction (without the other unknowns' share).
+      information = system.S.block(cov.layout.offset[c], cov.layout.offset[c], k, k);
     }
     const size_t solo = calibration.warnings.size();
     detail::add_diagnostics(rig.cameras[c].views, information, basis, &calibration);

@@ -230,9 +230,13 @@ TEST(OutliersTest, TheLastRoundDropsNoView) {
   detail::max_rejection_rounds = saved;
   ASSERT_TRUE(result.ok()) << result.message;
   EXPECT_TRUE(result.views[7].used);
-  EXPECT_GT(result.views[7].num_outliers, static_cast<int>(bad.image_points.size()) / 2);
+  // It keeps the flags it was fitted with (enough inliers for its pose), and is named.
+  EXPECT_GE(static_cast<int>(bad.image_points.size()) - result.views[7].num_outliers, 4);
   bool unsettled = false;
-  for (const auto& w : result.warnings) unsettled |= w.find("did not settle") != std::string::npos;
+  for (const auto& w : result.warnings) {
+    unsettled |= w.find("did not settle") != std::string::npos &&
+                 w.find("kept with the flags it was fitted with: view") != std::string::npos;
+  }
   EXPECT_TRUE(unsettled);
   // With the rounds, the view is dropped.
   const CalibrationResult rounds = calibrate_1(c.views);

@@ -274,6 +274,8 @@ TEST(RigAppTest, FormatProblemsAreUsageErrorsBeforeTheSolve) {
   expect_failure(tmp, {"rig", "--corners", "left=" + kLeft, "--corners", "right=" + kRight, "--square", "25",
                        "--format", "ros"},
                  2, "--format ros needs every camera's image size: give --image-size left=WxH");
+  EXPECT_FALSE(fs::exists(tmp.file("never-left.yaml")));
+  EXPECT_FALSE(fs::exists(tmp.file("never-right.yaml")));
 }
 
 // An OpenCV stereo file named .xml is XML (cv::FileStorage reads both); ROS camera_info

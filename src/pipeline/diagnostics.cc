@@ -450,7 +450,10 @@ std::string linearity_warning(const std::vector<View>& views, const CalibrationR
     const Eigen::VectorXd d = -(S_inv_g - mu * S_inv_w);
     const double refit = -(2.0 * g.dot(d) + d.dot(at_moved.S * d));
     const double rise = at_moved.ssr - system.ssr - t * l - std::max(0.0, refit);
-    if (std::isfinite(rise)) ratio[side] = rise / q;
+    // A rise that is not a number (the moved point's system singular: a rig's camera
+    // determined only with the others) measures nothing: no warning from it.
+    if (!std::isfinite(rise)) return {};
+    ratio[side] = rise / q;
   }
   const double low = std::min(ratio[0], ratio[1]), high = std::max(ratio[0], ratio[1]);
   // pinhole-radtan, kb4 and eucm on bench/mc_study's cameras: 0.99 to 1.2.

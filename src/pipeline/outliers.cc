@@ -401,6 +401,7 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
   constexpr double kRobustPassesAboveFraction = 1e-3;
   const bool robust = above > kRobustPassesAboveFraction * joint_inliers(*problem);
   if (robust) {
+    outcome.final_system.reset();  // Of the point before the robust passes.
     refinement->load();  // The polish may have moved the problem since the last solve.
     for (int pass = 0; pass < 3; ++pass) {
       set_huber_weights(*problem, thresholds(true), refinement.get());
@@ -424,6 +425,7 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
   std::vector<Eigen::Vector2d> residuals;
   bool weights_are_huber = robust;
   bool settled = false;
+  std::vector<std::string> kept_in_last_round;
   for (int round = 0; round < max_rejection_rounds + 1; ++round) {
     // Classify every point against the current fit; the last round only classifies (against
     // the last fit: the flags then describe it) and drops nothing.
@@ -435,6 +437,7 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
       for (JointObservation& o : frame.observations) {
         const double t = threshold[static_cast<size_t>(o.camera)];
         observation_ssr(*problem, frame, o, &residuals);
+        const std::vector<char> fitted = last ? o.inlier : std::vector<char>();
         int outliers = 0;
         for (size_t i = 0; i < residuals.size(); ++i) {
           // A NaN residual (never expected) counts as an outlier, not as an inlier.
@@ -467,6 +470,13 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
           outcome.dropped.push_back(std::move(d));
           ++dropped;
         } else {
+          // In the last round a view the rule would drop keeps the flags it was fitted with
+          // (it may have too few inliers left for its pose), and is named below.
+          if (last && (outliers > camera.max_outlier_fraction * static_cast<double>(residuals.size()) ||
+                       inliers < 4)) {
+            o.inlier = fitted;
+            kept_in_last_round.push_back(observation_label(*problem, frame, o));
+          }
           kept.push_back(std::move(o));
         }
       }
@@ -532,7 +542,17 @@ RefinementOutcome refine_with_outliers(const CalibrationOptions& solver, Refinem
         "outlier rejection did not settle in " + std::to_string(max_rejection_rounds) +
         " rounds (points near the threshold of " + limits +
         " move in and out); the flags describe the last fit, whose inlier set differs from "
-        "the one it was fitted to");
+        "the one it was fitted to" +
+        (kept_in_last_round.empty()
+             ? std::string()
+             : "; mostly outliers in the last fit but kept with the flags it was fitted with: " +
+                   [&] {
+                     std::string list;
+                     for (size_t i = 0; i < kept_in_last_round.size(); ++i) {
+                       list += (i == 0 ? "" : ", ") + kept_in_last_round[i];
+                     }
+                     return list;
+                   }()));
   }
   return outcome;
 }
