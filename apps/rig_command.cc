@@ -363,6 +363,27 @@ int run_rig(int argc, char** argv, const std::string& docs) {
     }
   }
 
+  // One directory given for two cameras: refused before any work (the files two cameras
+  // share, through patterns or links, are checked once they are listed, below).
+  for (size_t a = 0; a < cameras.size(); ++a) {
+    for (size_t b = a + 1; b < cameras.size(); ++b) {
+      std::error_code ea, eb;
+      const std::filesystem::path pa = std::filesystem::weakly_canonical(cameras[a].dir, ea);
+      const std::filesystem::path pb = std::filesystem::weakly_canonical(cameras[b].dir, eb);
+      if (ea || eb || pa != pb) continue;
+      print_error(cameras[b].dir + ": the views of camera " + cameras[a].name + " and of camera " +
+                  cameras[b].name + ": each camera needs its own views (one directory given for two cameras)");
+      return kExitUsage;
+    }
+  }
+  // Kalibr and ROS read translations in metres; --square sets the unit of the file's.
+  if (!o.quiet && !o.output.empty() && (format == ResultFormat::kKalibr || format == ResultFormat::kRos) &&
+      o.square > 0.5) {
+    std::cerr << "calib_app: warning: the translations are in the unit of --square (" << o.square
+              << " per square), but " << result_format_name(format)
+              << " files are read in metres: give --square in metres (0.025 for 25 mm squares)\n";
+  }
+
   // --- Views per camera ---
   std::vector<IoError> errors;
   for (CameraInput& camera : cameras) {

@@ -143,6 +143,10 @@ constexpr double kAgreeDegrees = 10.0;
 // Joint RMS beyond both this ratio to the solo RMS and this excess over it: a warning.
 constexpr double kJointRmsRatio = 2.0;
 constexpr double kJointRmsExcessPx = 0.5;
+// A view's RMS over all its points beyond both this ratio to its solo RMS and this excess:
+// a warning.
+constexpr double kViewRmsRatio = 3.0;
+constexpr double kViewRmsExcessPx = 1.0;
 constexpr double kAgreeFraction = 0.25;
 bool poses_agree(const SE3& a, const SE3& b) {
   const double angle = so3_log(a.quaternion().conjugate() * b.quaternion()).norm();
@@ -679,6 +683,35 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     frame.rms_px = std::sqrt(frame_ssr[f] / std::max(1, frame_points[f]));
   }
   result.rms_px = std::sqrt(ssr / std::max(1, result.num_points));
+  // A view that fits much worse jointly than alone, over all its points: the frame's pose
+  // is the other cameras' too, and this view does not agree with it (the board or a camera
+  // moved between the cameras' shots, a mis-detection its own pose absorbed). Rejection may
+  // not drop it: the frame's pose can settle between its views, each with under half its
+  // points beyond the threshold (docs/method.md, "Outliers").
+  for (size_t c = 0; c < num_cameras; ++c) {
+    std::vector<std::string> worse;
+    const CalibrationResult& calibration = result.cameras[c].calibration;
+    for (size_t k = 0; k < calibration.views.size(); ++k) {
+      const ViewResult& joint = calibration.views[k];
+      const ViewResult& alone = cameras[c].alone.views[k];
+      if (!joint.used || !alone.used) continue;
+      if (joint.rms_all_px > kViewRmsRatio * alone.rms_all_px &&
+          joint.rms_all_px > alone.rms_all_px + kViewRmsExcessPx) {
+        worse.push_back("frame " + rig.frame_names[static_cast<size_t>(rig.cameras[c].frames[k])] + " (" +
+                        format_number(joint.rms_all_px) + " px jointly, " + format_number(alone.rms_all_px) +
+                        " alone)");
+      }
+    }
+    if (worse.empty()) continue;
+    std::string list;
+    for (size_t i = 0; i < std::min<size_t>(5, worse.size()); ++i) list += (i ? ", " : "") + worse[i];
+    if (worse.size() > 5) list += " and " + std::to_string(worse.size() - 5) + " more";
+    result.warnings.push_back("camera " + rig.cameras[c].name + ": " + std::to_string(worse.size()) +
+                              (worse.size() == 1 ? " view fits" : " views fit") +
+                              " the rig much worse than alone (RMS over all its points): " + list +
+                              ": the board or a camera moved between the cameras' shots of the frame, or "
+                              "the corners are mis-detected; check those images, or leave the views out");
+  }
   // A camera that fits much worse jointly than alone: the rig does not explain its views
   // (a view of the wrong frame, a moved board, a camera that moved between frames).
   for (size_t c = 0; c < num_cameras; ++c) {

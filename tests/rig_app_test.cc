@@ -258,9 +258,16 @@ TEST(RigAppTest, NoFrameInCommon) {
 TEST(RigAppTest, TheSameViewsForTwoCamerasAreRefused) {
   TempDir tmp;
   expect_failure(tmp, stereo_args(kLeft, kLeft, {}), 2,
-                 "left01.txt: a view of camera left and of camera right: each camera needs its own views");
+                 "the views of camera left and of camera right: each camera needs its own views (one "
+                 "directory given for two cameras)");
   // The same directory through another path.
   expect_failure(tmp, stereo_args(kLeft, kLeft + "/../left", {}), 2, "each camera needs its own views");
+  // Files shared through a link: found once the files are listed.
+  const std::string linked = tmp.subdir("linked");
+  for (const auto& entry : fs::directory_iterator(kLeft)) {
+    fs::create_symlink(entry.path(), linked + "/" + entry.path().filename().string());
+  }
+  expect_failure(tmp, stereo_args(kLeft, linked, {}), 2, "a view of camera left and of camera right");
 }
 
 // The output's needs checked before the work: --format needs --output, and the stereo and

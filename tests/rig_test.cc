@@ -406,8 +406,8 @@ TEST(RigTest, DoubleSphereAtXiZeroHoldsXiForTheCovariance) {
 TEST(RigTest, ViewMostlyOutliersInTheJointSolveIsDropped) {
   // At 0.3 px the shifted view pulls the shared frame's pose and so both cameras' first
   // sigma: the threshold is taken again from the first fit on the inliers (outliers.cc).
-  // (Seed 2 at 0.3 px is not caught: the frame's pose settles between the two views, each
-  // with under half its points beyond the threshold.)
+  // (Seed 2 at 0.3 px is not dropped: the frame's pose settles between the two views, each
+  // with under half its points beyond the threshold; it is warned about, below.)
   for (const auto& [noise, seed] : std::vector<std::pair<double, unsigned>>{{0.2, 1u}, {0.3, 1u}, {0.3, 3u}}) {
     SCOPED_TRACE(::testing::Message() << noise << " px, seed " << seed);
     SyntheticRigOptions so;
@@ -437,6 +437,38 @@ TEST(RigTest, ViewMostlyOutliersInTheJointSolveIsDropped) {
     EXPECT_LT(result.cameras[0].calibration.num_outliers, 5);
     EXPECT_LT(pose_error(result.cameras[1].T_cam_ref, rig.T_cam_ref[1]), 0.05);
   }
+}
+
+// The shifted view that rejection does not drop (seed 2 above): the view fits the rig much
+// worse than alone over all its points, and a warning names its camera and frame.
+TEST(RigTest, AViewThatFitsTheRigMuchWorseThanAloneIsWarnedAbout) {
+  SyntheticRigOptions so;
+  so.num_frames = 24;
+  so.noise_px = 0.3;
+  so.seed = 2;
+  const SyntheticRig rig = stereo(so);
+  RigObservations data = rig.noisy;
+  size_t k = 0;
+  for (; k < data.cameras[1].frames.size(); ++k) {
+    const auto& frames0 = data.cameras[0].frames;
+    if (std::find(frames0.begin(), frames0.end(), data.cameras[1].frames[k]) != frames0.end()) break;
+  }
+  ASSERT_LT(k, data.cameras[1].frames.size());
+  const std::string frame = data.frame_names[static_cast<size_t>(data.cameras[1].frames[k])];
+  // Without the shift: no such warning.
+  const RigResult clean = calibrate_rig(data, rig_options(rig));
+  ASSERT_TRUE(clean.ok()) << clean.message;
+  for (const std::string& w : clean.warnings) EXPECT_EQ(w.find("much worse than alone"), std::string::npos) << w;
+  for (Eigen::Vector2d& p : data.cameras[1].views[k].image_points) p += Eigen::Vector2d(4.0, 0.0);
+  const RigResult result = calibrate_rig(data, rig_options(rig));
+  ASSERT_TRUE(result.ok()) << result.message;
+  bool warned = false;
+  for (const std::string& w : result.warnings) {
+    warned = warned || (w.find("much worse than alone") != std::string::npos &&
+                        w.find("frame " + frame + " (") != std::string::npos);
+  }
+  EXPECT_TRUE(result.cameras[1].calibration.views[k].used);
+  EXPECT_TRUE(warned) << "frame " << frame;
 }
 
 TEST(RigTest, ChainOfDifferentModelsExactRecoveryWithoutNoise) {
