@@ -84,6 +84,7 @@ struct CameraInput {
   std::vector<std::string> files;
   int rows = 0, cols = 0;
   int image_width = 0, image_height = 0;
+  int num_images = 0;  ///< With --images: the images looked at.
 };
 
 }  // namespace
@@ -435,6 +436,7 @@ int run_rig(int argc, char** argv, const std::string& docs) {
       }
       camera.views = std::move(found.views);
       camera.files = std::move(found.files);
+      camera.num_images = found.num_images;
       // A ChArUco board's views are partial, in the point format: no grid.
       camera.rows = charuco ? 0 : pattern_rows;
       camera.cols = charuco ? 0 : pattern_cols;
@@ -476,6 +478,15 @@ int run_rig(int argc, char** argv, const std::string& docs) {
     }
     match = match_frames(names, files, o.match == "order" ? FrameMatching::kOrder : FrameMatching::kName);
     for (IoError& e : match.errors) errors.push_back(std::move(e));
+    // Only the images holding the board are views to match: say how many those were.
+    if (!match.errors.empty() && from_images) {
+      for (const CameraInput& camera : cameras) {
+        if (static_cast<int>(camera.views.size()) == camera.num_images) continue;
+        std::cerr << "calib_app: warning: camera " << camera.name << ": the board was found in "
+                  << camera.views.size() << " of its " << camera.num_images
+                  << " images, and only those are matched into frames\n";
+      }
+    }
   }
   if (!errors.empty()) {
     // As for one camera: past five, the first five show what is wrong (--verbose: all).
