@@ -551,7 +551,11 @@ int run_rig(int argc, char** argv, const std::string& docs) {
     }
   }
   if (!o.report.empty()) {
-    const IoStatus status = write_rig_report(o.report, rig, result);
+    std::vector<std::vector<std::string>> image_files;
+    if (from_images) {
+      for (const CameraInput& camera : cameras) image_files.push_back(camera.files);
+    }
+    const IoStatus status = write_rig_report(o.report, rig, result, image_files);
     if (!status.ok()) {
       print_error(status.error->to_string());
       return kExitInput;

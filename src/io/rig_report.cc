@@ -185,7 +185,8 @@ cv::Mat draw_visibility(const RigObservations& rig, const RigResult& result) {
   return image;
 }
 
-IoStatus write_rig_report(const std::string& dir, const RigObservations& rig, const RigResult& result) {
+IoStatus write_rig_report(const std::string& dir, const RigObservations& rig, const RigResult& result,
+                          const std::vector<std::vector<std::string>>& image_files) {
   if (!result.ok()) return IoStatus::failure(dir, 0, "the rig calibration failed: no report");
   if (IoStatus s = check_report_dir(dir); !s.ok()) return s;
   namespace fs = std::filesystem;
@@ -239,7 +240,12 @@ IoStatus write_rig_report(const std::string& dir, const RigObservations& rig, co
     }
     html += row;
     std::vector<View> views = rig.cameras[c].views;
-    const IoStatus s = write_report((tmp / camera.name).string(), views, camera.calibration);
+    ReportOptions camera_options;
+    camera_options.title = "Camera " + camera.name + (c == 0 ? " (the reference)" : "") + " of the rig";
+    camera_options.notes.push_back("Its parameters, residuals and warnings in the joint fit of the rig (the rig's "
+                                   "page: ../index.html).");
+    if (c < image_files.size() && image_files[c].size() == views.size()) camera_options.image_files = image_files[c];
+    const IoStatus s = write_report((tmp / camera.name).string(), views, camera.calibration, camera_options);
     if (!s.ok()) return give_up(s);
   }
   html += "</table>\n<h2>The rig from above</h2>\n<img src=\"rig.png\">\n<h2>Visibility</h2>\n<img src=\"visibility.png\">\n"
