@@ -24,6 +24,7 @@
 #include "camcalib/io/rig_report.h"
 #include "camcalib/io/report.h"
 #include "camcalib/rig.h"
+#include "camcalib/uncertainty.h"
 #include "camcalib/version.h"
 #include "image_files.h"
 #include "positive.h"
@@ -578,6 +579,13 @@ int run_rig(int argc, char** argv, const std::string& docs) {
     if (cr.num_outliers > 0) out << ", " << cr.num_outliers << " outliers rejected";
     // Its own noise, which scales its standard deviations (docs/method.md, "Rigs").
     if (cr.pixel_noise_px > 0.0) out << ", pixel noise " << fmt("%.3g", cr.pixel_noise_px) << " px per axis";
+    // How far off a projected pixel may be, in the rig (docs/method.md, "Rigs").
+    const UncertaintyGrid uncertainty = projection_uncertainty_grid(cr);
+    if (uncertainty.centre_px >= 0.0) {
+      out << "\n  Projection uncertainty at infinity (worst-direction 1-sigma): " << fmt("%.3g", uncertainty.centre_px)
+          << " px at the image centre, median " << fmt("%.3g", uncertainty.median_px) << " px, max "
+          << fmt("%.3g", uncertainty.max_px) << " px over the image";
+    }
     out << "\n  Parameter          value        std dev\n";
     for (const int p : model_info(cr.camera.model()).display_order()) {
       const std::string name = cr.camera.param_name(p);

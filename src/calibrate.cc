@@ -475,7 +475,7 @@ CalibrationResult calibrate_in_board_units(const std::vector<View>& views,
                 start);
   }
   result.camera_frame_covariance = detail::camera_frame_covariance(
-      cov.held_system ? *cov.held_system : *final_system, cov.inverse, cov_basis);
+      problem, cov.held_system ? *cov.held_system : *final_system, cov.inverse, cov.layout, cov_basis, 0);
   const int dof = 2 * result.num_points - result.num_free_parameters;
   // Also with every parameter held (k = 0): the noise of the residuals, for the summary.
   if (dof > 0) result.pixel_noise_px = std::sqrt(ssr / dof);

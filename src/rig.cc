@@ -368,7 +368,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     RigCameraResult& out = result.cameras[c];
     out.calibration = state.alone;
     // The solo run's noise and mean-pcam block are not the rig's (and were computed on the
-    // board points divided by the rig's unit): none until the joint solve sets the noise.
+    // board points divided by the rig's unit): none until the joint solve sets them.
     out.calibration.camera_frame_covariance.resize(0, 0);
     out.calibration.pixel_noise_px = 0.0;
     // What the camera's own calibration said of its views (skipped, dropped) is the solo
@@ -736,7 +736,7 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
 
   // --- Covariance, the frame poses eliminated, each camera with its own pixel noise ---
   const int threads = solver.num_threads;
-  const detail::JointSystem full_system = detail::joint_system(problem, threads, false, true);
+  const detail::JointSystem full_system = detail::joint_system(problem, threads, true, true);
   const detail::JointCovariance cov = detail::joint_covariance(problem, full_system, threads, true);
   result.num_free_parameters = cov.layout.size + 6 * used_frames;  // J's rank (calibrate())
   if (!cov.ok) {
@@ -834,6 +834,11 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
     calibration.std_dev = calibration.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     calibration.num_free_parameters = result.num_free_parameters;
     calibration.pixel_noise_px = std::sqrt(camera_sigma2[c]);
+    // mrcal's mean-pcam block of this camera in the rig, per unit variance (the projection
+    // uncertainty scales it by the camera's own pixel noise: exact for equal noise, the
+    // unweighted fit's sandwich otherwise approximated so).
+    calibration.camera_frame_covariance =
+        dof > 0 ? detail::camera_frame_covariance(problem, system, inverse, cov.layout, basis, c) : Eigen::MatrixXd();
     if (pose_offset < 0) continue;
     // [rho; phi] (left perturbation) to [phi; dt]: dt = rho - [t]_x phi.
     const Eigen::Matrix<double, 6, 6> C_tangent = covariance.block<6, 6>(pose_offset, pose_offset);
@@ -929,6 +934,13 @@ RigResult calibrate_rig(const RigObservations& rig, const RigOptions& options) {
   const auto rescale = [unit](const SE3& T) { return SE3(T.quaternion(), unit * T.translation()); };
   for (RigCameraResult& camera : result.cameras) {
     camera.T_cam_ref = rescale(camera.T_cam_ref);
+    // The mean twist's translation rho scales with the unit (as calibrate() does).
+    Eigen::MatrixXd& mean_pcam = camera.calibration.camera_frame_covariance;
+    if (mean_pcam.rows() > 6) {
+      const Eigen::Index n = mean_pcam.rows() - 6;
+      mean_pcam.middleRows(n, 3) *= unit;
+      mean_pcam.middleCols(n, 3) *= unit;
+    }
     camera.T_cam_ref_covariance.block<3, 6>(3, 0) *= unit;
     camera.T_cam_ref_covariance.block<6, 3>(0, 3) *= unit;
     camera.T_cam_ref_std_dev.tail<3>() *= unit;

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "camcalib/models/models.h"
+#include "pipeline/covariance.h"
 #include "pipeline/joint.h"
 #include "pipeline/problem.h"
 #include "support/synthetic.h"
@@ -214,6 +215,66 @@ TEST(JointTest, ARigsReducedSystemIsTheSchurComplementOfTheNormalEquations) {
   ASSERT_GT(shared, 0u);
   ASSERT_GT(alone, 0u) << "partial overlap: some frames seen by one camera only";
   expect_schur_complement(fixture.problem);
+}
+
+// mrcal's mean-pcam block of each camera (covariance.h: camera_frame_covariance) against
+// the dense (J^T J)^-1 carried through the map from the unknowns to [the camera's
+// parameters; the mean over its views of the perturbation of T_cam_board], for the one
+// camera and for both cameras of a rig (the second with a T_cam_ref of its own).
+TEST(JointTest, MeanPcamBlockIsTheDenseCovarianceOfTheCamerasMeanBoardPose) {
+  for (const bool one_camera : {true, false}) {
+    SCOPED_TRACE(one_camera ? "one camera" : "two cameras");
+    const Fixture fixture = make_fixture(one_camera);
+    const JointProblem& problem = fixture.problem;
+    const detail::JointLayout layout = detail::joint_layout(problem);
+    const int size = layout.size;
+    const int frames = static_cast<int>(problem.frames.size());
+    const int unknowns = size + 6 * frames;
+    const Eigen::MatrixXd J = numeric_jacobian(problem, unknowns);
+    const Eigen::MatrixXd H_inv = (J.transpose() * J).inverse();
+    const detail::JointSystem system = detail::joint_system(problem, 1, true);
+    ASSERT_TRUE(system.ok);
+    const Eigen::MatrixXd S_inv = system.S.inverse();
+    for (size_t c = 0; c < problem.cameras.size(); ++c) {
+      SCOPED_TRACE(c);
+      const detail::JointCamera& camera = problem.cameras[c];
+      const int n = static_cast<int>(camera.basis.rows()), k = static_cast<int>(camera.basis.cols());
+      // The map A: z -> [params (B x_c); t = P x + sum_f Ad delta_f / N_c].
+      Eigen::Matrix<double, 6, 6> Ad = Eigen::Matrix<double, 6, 6>::Identity();
+      if (!camera.reference) {
+        const Eigen::Matrix3d R = camera.T_cam_ref.rotation();
+        Ad.setZero();
+        Ad.topLeftCorner<3, 3>() = R;
+        Ad.topRightCorner<3, 3>() = skew(camera.T_cam_ref.translation()) * R;
+        Ad.bottomRightCorner<3, 3>() = R;
+      }
+      std::vector<int> seen;
+      for (int f = 0; f < frames; ++f) {
+        for (const detail::JointObservation& o : problem.frames[static_cast<size_t>(f)].observations) {
+          if (o.camera == static_cast<int>(c)) seen.push_back(f);
+        }
+      }
+      ASSERT_FALSE(seen.empty());
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n + 6, unknowns);
+      A.block(0, layout.offset[c], n, k) = camera.basis;
+      if (layout.pose_offset[c] >= 0) A.block<6, 6>(n, layout.pose_offset[c]).setIdentity();
+      for (int f : seen) A.block<6, 6>(n, size + 6 * f) += Ad / static_cast<double>(seen.size());
+      const Eigen::MatrixXd dense = A * H_inv * A.transpose();
+      const Eigen::MatrixXd block = detail::camera_frame_covariance(problem, system, S_inv, layout, camera.basis, c);
+      ASSERT_EQ(block.rows(), n + 6);
+      // Relative to each entry's scale sqrt(C_ii C_jj).
+      double worst = 0.0;
+      for (int i = 0; i < n + 6; ++i) {
+        for (int j = 0; j < n + 6; ++j) {
+          const double scale = std::sqrt(dense(i, i) * dense(j, j));
+          if (scale > 0.0) worst = std::max(worst, std::abs(block(i, j) - dense(i, j)) / scale);
+        }
+      }
+      // The dense inverse of the numeric J^T J is good to about 5e-5 here (the second
+      // camera's pose entries); Ad's translation term with the wrong sign gives 0.79.
+      EXPECT_LT(worst, 2e-4);
+    }
+  }
 }
 
 // From the same start, Gauss-Newton on the reduced system and Ceres' Levenberg-Marquardt

@@ -336,7 +336,7 @@ TEST(RigTest, SameBitsOnAnyNumberOfThreads) {
 // Each camera's result carries the rig's noise, not its solo run's, and no mean-pcam block
 // (the solo one was of other board units and another fit): projection_uncertainty() says
 // not available.
-TEST(RigTest, CamerasCarryTheRigsNoiseAndNoSoloUncertainty) {
+TEST(RigTest, CamerasCarryTheRigsNoiseAndUncertainty) {
   SyntheticRigOptions so;
   so.num_frames = 24;
   so.noise_px = 0.3;
@@ -352,8 +352,13 @@ TEST(RigTest, CamerasCarryTheRigsNoiseAndNoSoloUncertainty) {
     const CalibrationResult& c = camera.calibration;
     EXPECT_GT(c.pixel_noise_px, 0.2) << camera.name;
     EXPECT_LT(c.pixel_noise_px, 0.4) << camera.name;
-    EXPECT_EQ(c.camera_frame_covariance.size(), 0) << camera.name;
-    EXPECT_FALSE(projection_uncertainty(c, Eigen::Vector2d(c.camera.params()[kCx], c.camera.params()[kCy]), 1000.0).ok) << camera.name;
+    // Each camera's mean-pcam block in the rig, for its projection uncertainty.
+    ASSERT_EQ(c.camera_frame_covariance.rows(), c.camera.num_params() + 6) << camera.name;
+    const ProjectionUncertainty u =
+        projection_uncertainty(c, Eigen::Vector2d(c.camera.params()[kCx], c.camera.params()[kCy]), 1000.0);
+    EXPECT_TRUE(u.ok) << camera.name;
+    EXPECT_GT(u.worst_sigma_px, 0.0) << camera.name;
+    EXPECT_LT(u.worst_sigma_px, 1.0) << camera.name;
     ssr += c.rms_px * c.rms_px * c.num_points;
     low = std::min(low, c.pixel_noise_px * c.pixel_noise_px);
     high = std::max(high, c.pixel_noise_px * c.pixel_noise_px);

@@ -29,7 +29,8 @@
 // its camera's max_outlier_fraction, dropped), the frame poses eliminated (Schur
 // complement) so that every step is linear in the number of frames: Gauss-Newton on that
 // reduced system, Ceres' Levenberg-Marquardt where a step fails. The covariance takes each
-// camera's residuals with that camera's own pixel noise. A camera whose joint RMS is more
+// camera's residuals with that camera's own pixel noise, and gives each camera mrcal's
+// mean-pcam block (its projection uncertainty, as one camera's). A camera whose joint RMS is more
 // than twice and 0.5 px above its solo RMS gets a warning, and so does a view whose RMS
 // over all its points is more than 3 times and 1 px above its solo one (a board or camera
 // that moved between the cameras' shots). A rig of one camera is

@@ -93,33 +93,55 @@ JointCovariance joint_covariance(const JointProblem& problem, const JointSystem&
   return result;
 }
 
-Eigen::MatrixXd camera_frame_covariance(const JointSystem& system, const Eigen::MatrixXd& inverse,
-                                        const Eigen::MatrixXd& basis) {
-  const size_t num_views = system.frames.size();
-  if (!system.ok || num_views == 0) return {};
+Eigen::MatrixXd camera_frame_covariance(const JointProblem& problem, const JointSystem& system,
+                                        const Eigen::MatrixXd& inverse, const JointLayout& layout,
+                                        const Eigen::MatrixXd& basis, size_t camera) {
+  if (!system.ok || system.frames.size() != problem.frames.size()) return {};
+  const JointCamera& joint = problem.cameras[camera];
   const int n = static_cast<int>(basis.rows());
   const int k = static_cast<int>(basis.cols());
-  const double per_view = 1.0 / static_cast<double>(num_views);  // L_i = I / N
-  // sum_i D_i^-1 (6 x 6) and sum_i B_i D_i^-1 (k x 6); the sums go in view order, so the
-  // bits do not depend on threads.
-  Eigen::Matrix<double, 6, 6> sum_D_inv = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::MatrixXd sum_B_D_inv = Eigen::MatrixXd::Zero(k, 6);
+  const int size = layout.size;
+  int views = 0;
+  for (const JointFrame& frame : problem.frames) {
+    for (const JointObservation& o : frame.observations) views += o.camera == static_cast<int>(camera) ? 1 : 0;
+  }
+  if (views == 0) return {};
+  // Ad(T) for left perturbations [rho; phi]: exp(Ad xi) T = T exp(xi).
+  Eigen::Matrix<double, 6, 6> L = Eigen::Matrix<double, 6, 6>::Identity();
+  if (!joint.reference) {
+    const Eigen::Matrix3d R = joint.T_cam_ref.rotation();
+    L.setZero();
+    L.topLeftCorner<3, 3>() = R;
+    L.topRightCorner<3, 3>() = skew(joint.T_cam_ref.translation()) * R;
+    L.bottomRightCorner<3, 3>() = R;
+  }
+  L /= static_cast<double>(views);
+  // M = P - sum_f L G_f (6 x size) and sum_f L D_f L^T, in frame order: the same bits for
+  // any number of threads.
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(6, size);
+  if (layout.pose_offset[camera] >= 0) M.middleCols<6>(layout.pose_offset[camera]).setIdentity();
+  Eigen::Matrix<double, 6, 6> frame_part = Eigen::Matrix<double, 6, 6>::Zero();
   const Eigen::Matrix<double, 6, 6> identity = Eigen::Matrix<double, 6, 6>::Identity();
-  for (const JointFrameBlocks& frame : system.frames) {
-    const Eigen::Matrix<double, 6, 6> D_inv = frame.H_ff.solve(identity);
-    sum_D_inv += D_inv;
-    if (k > 0) sum_B_D_inv.noalias() += frame.H_xf * D_inv;
+  for (size_t f = 0; f < problem.frames.size(); ++f) {
+    bool seen = false;
+    for (const JointObservation& o : problem.frames[f].observations) seen = seen || o.camera == static_cast<int>(camera);
+    if (!seen) continue;
+    const JointFrameBlocks& blocks = system.frames[f];
+    const Eigen::Matrix<double, 6, 6> D = blocks.H_ff.solve(identity);
+    frame_part.noalias() += L * D * L.transpose();
+    if (size > 0) M.noalias() -= L * (D * blocks.H_xf.transpose());
   }
   Eigen::MatrixXd result = Eigen::MatrixXd::Zero(n + 6, n + 6);
-  Eigen::Matrix<double, 6, 6> cov_t = per_view * per_view * sum_D_inv;
-  if (k > 0) {
-    const Eigen::MatrixXd& S_inv = inverse;                        // k x k
-    const Eigen::MatrixXd M = per_view * sum_B_D_inv;              // k x 6
-    const Eigen::MatrixXd S_inv_M = S_inv * M;
-    result.topLeftCorner(n, n) = basis * S_inv * basis.transpose();
-    result.topRightCorner(n, 6) = -basis * S_inv_M;
-    result.bottomLeftCorner(6, n) = result.topRightCorner(n, 6).transpose();
-    cov_t += M.transpose() * S_inv_M;
+  Eigen::Matrix<double, 6, 6> cov_t = frame_part;
+  if (size > 0) {
+    const Eigen::MatrixXd S_inv_Mt = inverse * M.transpose();  // size x 6
+    cov_t += M * S_inv_Mt;
+    if (k > 0) {
+      const int offset = layout.offset[camera];
+      result.topLeftCorner(n, n) = basis * inverse.block(offset, offset, k, k) * basis.transpose();
+      result.topRightCorner(n, 6) = basis * S_inv_Mt.middleRows(offset, k);
+      result.bottomLeftCorner(6, n) = result.topRightCorner(n, 6).transpose();
+    }
   }
   result.bottomRightCorner<6, 6>() = 0.5 * (cov_t + cov_t.transpose());
   if (!result.allFinite()) return {};

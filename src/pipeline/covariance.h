@@ -55,18 +55,21 @@ struct JointCovariance {
 JointCovariance joint_covariance(const JointProblem& problem, const JointSystem& system,
                                  int num_threads, bool per_camera);
 
-/// The covariance, per unit pixel variance, of one camera's parameters jointly with the
-/// mean twist of the board poses (mrcal 2.2's "mean-pcam", docs/method.md, "Projection
-/// uncertainty"): (n + 6) x (n + 6), camera parameters first (zero rows for held ones),
-/// then the mean of the views' pose perturbations [rho; phi] (left perturbation of
-/// T_cam_board, translation in the board units of `system`). With S^-1 the reduced
-/// covariance (`inverse`, in the free directions `basis`), D_i the pose blocks, B_i = H_xf,i
-/// and L_i = I / N:
-///   Cov(c) = S^-1,  Cov(c, t) = -S^-1 M,  Cov(t) = sum L_i D_i^-1 L_i^T + M^T S^-1 M,
-///   M = sum B_i D_i^-1 L_i^T
-/// (the blocks of (J^T J)^-1 with the poses eliminated; linear in the views). Empty when
-/// the system failed.
-Eigen::MatrixXd camera_frame_covariance(const JointSystem& system, const Eigen::MatrixXd& inverse,
-                                        const Eigen::MatrixXd& basis);
+/// The covariance, per unit pixel variance, of camera `camera`'s parameters jointly with
+/// the mean twist of its board poses (mrcal 2.2's "mean-pcam", docs/method.md, "Projection
+/// uncertainty"): (n + 6) x (n + 6), the camera's parameters first (zero rows for held
+/// ones), then t, the mean over the camera's views of the perturbation [rho; phi] of
+/// T_cam_board = T_cam_ref T_ref_board (left, translation in the board units of `system`):
+///   t = P x + sum_f L_f delta_f,  L_f = Ad(T_cam_ref) / N_c,
+/// P picking the camera's T_cam_ref tangent from x (zero for the reference), delta_f frame
+/// f's tangent, N_c the camera's views. With S^-1 = `inverse` (in `layout`, the camera's
+/// free directions `basis`), G_f = H_ff^-1 H_fx and D_f = H_ff^-1, the blocks of
+/// (J^T J)^-1 with the frames eliminated give, for M = P - sum_f L_f G_f:
+///   Cov(x, t) = S^-1 M^T,   Cov(t) = M S^-1 M^T + sum_f L_f D_f L_f^T
+/// (one camera: P = 0, Ad = I). Linear in the frames. `system` needs its frames' blocks
+/// (keep_frames). Empty when the system failed or the camera has no view.
+Eigen::MatrixXd camera_frame_covariance(const JointProblem& problem, const JointSystem& system,
+                                        const Eigen::MatrixXd& inverse, const JointLayout& layout,
+                                        const Eigen::MatrixXd& basis, size_t camera);
 
 }  // namespace camcalib::detail
