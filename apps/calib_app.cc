@@ -1298,7 +1298,7 @@ void print_summary(const AppOptions& options, const InputViews& input,
       << (result.converged ? "converged" : "not converged") << ", initial RMS "
       << format("%.6g", result.initial_rms_px) << " px, " << format("%.3f", result.seconds)
       << " s\n";
-  if (!result.converged || options.verbose) out << "  Ceres: " << result.solver_message << "\n";
+  if (!result.converged || options.verbose) out << "  Last solve: " << result.solver_message << "\n";
   if (!options.output.empty()) {
     out << "Wrote " << options.output << " (" << result_format_name(*options.format) << ")\n";
   }
