@@ -230,7 +230,9 @@ JointSystem joint_system(const JointProblem& problem, int num_threads, bool keep
         partial.ok = false;
         return;
       }
-      H_ff_inv_H_fx = ldlt.solve(H_xf.transpose());
+      // (With nothing but frame poses to estimate, x is empty: no solve on zero columns,
+      // whose data pointer is null.)
+      if (size > 0) H_ff_inv_H_fx = ldlt.solve(H_xf.transpose());
       partial.S.noalias() -= H_xf * H_ff_inv_H_fx;
       partial.b.noalias() -= H_ff_inv_H_fx.transpose() * g_f;
       if (keep_frames) system.frames[f] = {ldlt, H_xf, g_f};
