@@ -405,6 +405,16 @@ TEST(RigTest, DoubleSphereAtXiZeroHoldsXiForTheCovariance) {
   EXPECT_EQ(ds.solver_message.find("Gauss-Newton"), std::string::npos) << ds.solver_message;
 }
 
+// Camera 1's first view of a frame camera 0 also saw (its views' count if none).
+size_t first_shared_view(const RigObservations& data) {
+  size_t k = 0;
+  for (; k < data.cameras[1].frames.size(); ++k) {
+    const auto& frames0 = data.cameras[0].frames;
+    if (std::find(frames0.begin(), frames0.end(), data.cameras[1].frames[k]) != frames0.end()) break;
+  }
+  return k;
+}
+
 // A view the solo fit explains (its pose absorbs a 4 px shift of every corner) but the
 // rig does not (the frame's pose is the other camera's): mostly outliers in the joint
 // solve, dropped as calibrate() drops one, with a warning naming camera and frame.
@@ -421,11 +431,7 @@ TEST(RigTest, ViewMostlyOutliersInTheJointSolveIsDropped) {
     so.seed = seed;
     const SyntheticRig rig = stereo(so);
     RigObservations data = rig.noisy;
-    size_t k = 0;
-    for (; k < data.cameras[1].frames.size(); ++k) {
-      const auto& frames0 = data.cameras[0].frames;
-      if (std::find(frames0.begin(), frames0.end(), data.cameras[1].frames[k]) != frames0.end()) break;
-    }
+    const size_t k = first_shared_view(data);
     ASSERT_LT(k, data.cameras[1].frames.size());
     for (Eigen::Vector2d& p : data.cameras[1].views[k].image_points) p += Eigen::Vector2d(4.0, 0.0);
     const RigResult result = calibrate_rig(data, rig_options(rig));
@@ -453,11 +459,7 @@ TEST(RigTest, AViewThatFitsTheRigMuchWorseThanAloneIsWarnedAbout) {
   so.seed = 2;
   const SyntheticRig rig = stereo(so);
   RigObservations data = rig.noisy;
-  size_t k = 0;
-  for (; k < data.cameras[1].frames.size(); ++k) {
-    const auto& frames0 = data.cameras[0].frames;
-    if (std::find(frames0.begin(), frames0.end(), data.cameras[1].frames[k]) != frames0.end()) break;
-  }
+  const size_t k = first_shared_view(data);
   ASSERT_LT(k, data.cameras[1].frames.size());
   const std::string frame = data.frame_names[static_cast<size_t>(data.cameras[1].frames[k])];
   // Without the shift: no such warning.
