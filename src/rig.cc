@@ -204,27 +204,6 @@ struct CameraState {
   std::vector<std::vector<char>> inlier;  // Per view, per point.
 };
 
-// r = observed - projected for one camera's view of a frame; false outside the valid
-// region.
-bool view_residuals(const CameraState& camera, const SE3& T_ref_board, const View& view,
-                    std::vector<Eigen::Vector2d>* residuals) {
-  const SE3 T_cam_board = camera.T_cam_ref * T_ref_board;
-  residuals->resize(view.board_points.size());
-  bool ok = true;
-  for (size_t i = 0; i < view.board_points.size(); ++i) {
-    const Eigen::Vector2d& b = view.board_points[i];
-    Eigen::Vector2d pixel;
-    if (!project_with_model(camera.model, camera.params.data(),
-                            T_cam_board * Eigen::Vector3d(b.x(), b.y(), 0.0), &pixel)) {
-      (*residuals)[i].setConstant(std::numeric_limits<double>::infinity());
-      ok = false;
-      continue;
-    }
-    (*residuals)[i] = view.image_points[i] - pixel;
-  }
-  return ok;
-}
-
 // Each camera's noise variance sigma_c^2 from the residuals of the unweighted fit, unbiased
 // when the cameras' noise differs. The residuals are r = (I - P) e, P = J H^-1 J^T, with
 // e's covariance sum_d sigma_d^2 D_d (D_d: camera d's rows), so
@@ -630,7 +609,8 @@ RigResult calibrate_rig_in_board_units(RigObservations rig, const RigOptions& op
       if (!vr.used) continue;  // Its points are in no count (calibrate.h).
       const size_t f = static_cast<size_t>(rig.cameras[c].frames[k]);
       vr.T_cam_board = cameras[c].T_cam_ref * T_ref_board[f];
-      view_residuals(cameras[c], T_ref_board[f], rig.cameras[c].views[k], &vr.residuals);
+      detail::view_ssr({cameras[c].model, cameras[c].params}, vr.T_cam_board, cameras[c].inlier[k],
+                       rig.cameras[c].views[k], &vr.residuals);
       const std::vector<char>& inlier = cameras[c].inlier[k];
       double view_sum = 0.0, view_all = 0.0;
       int inliers = 0;
